@@ -1,0 +1,3 @@
+//! `dual-arm-env`: the dual-arm SRS robot model, its analytic kinematics and the planning
+//! environment the SAC agents train in. Knows nothing of Burn or tensors: its boundary is plain
+//! arrays and the crate's own structs.
