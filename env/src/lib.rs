@@ -3,5 +3,10 @@
 //! arrays and the crate's own structs.
 
 pub mod capsule;
+pub mod collision;
+pub mod config;
+pub mod curriculum;
+pub mod observation;
+pub mod reward;
 
 pub use capsule::Capsule;

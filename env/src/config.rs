@@ -1,0 +1,384 @@
+//! `EnvConfig`: the `[env]` table of a config file — cycle, action scales, observation groups,
+//! reward switches, Table 4 collision limits, curriculum schedule, round length, simulation mode.
+
+use serde::{Deserialize, Serialize};
+
+/// How the joints follow the IK solution each cycle.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SimMode {
+    /// The joints take the IK solution exactly each cycle (training default).
+    #[default]
+    Kinematic,
+    /// A rapier multibody whose joint motors track the IK joint targets (like Gazebo's position
+    /// controllers); the measured joints are what the next cycle starts from.
+    Dynamic,
+}
+
+/// Which task sampler starts each round.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Scenario {
+    /// Eq. 25 with the curriculum's S (S = 1 in evaluation).
+    #[default]
+    Random,
+    /// Random wrist positions from joints 1–4, one constant tool orientation (tool axis forward).
+    FixedOrientation,
+    /// Random tasks whose start and target tool points both lie in |y| ≤ `collision_prone_half_width_m`.
+    CollisionProne,
+}
+
+impl Scenario {
+    /// The scenario's name as written in configs and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Scenario::Random => "random",
+            Scenario::FixedOrientation => "fixed-orientation",
+            Scenario::CollisionProne => "collision-prone",
+        }
+    }
+}
+
+/// Observation groups of Table 3; each can be switched off for the Table 8 ablations.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ObservationGroups {
+    /// S_curr: tool position, quaternion, φ/π (8) (default: true).
+    pub s_curr: bool,
+    /// T_vec without quat_rev: pos_vec, quat_vec (7) (default: true).
+    pub t_vec: bool,
+    /// quat_rev, the long-arc slerp step (4); part of T_vec in Table 3 (default: true).
+    pub quat_rev: bool,
+    /// C_indx: the 15 link-collision indices (default: true).
+    pub c_indx: bool,
+    /// J_info: joint-limit indices, elbow and wrist points (13) (default: true).
+    pub j_info: bool,
+    /// R_lim: the working-reach index (1) (default: true).
+    pub r_lim: bool,
+    /// θ_tar: IK joints at the target with φ = 0 (7) (default: true).
+    pub theta_tar: bool,
+}
+
+impl Default for ObservationGroups {
+    fn default() -> Self {
+        Self {
+            s_curr: true,
+            t_vec: true,
+            quat_rev: true,
+            c_indx: true,
+            j_info: true,
+            r_lim: true,
+            theta_tar: true,
+        }
+    }
+}
+
+/// Reward switches and values (eqs. 20–24 and the sparse penalty).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RewardConfig {
+    /// Keep the constant −1 of eq. 20 (default: true; off for the Table 8 ablation).
+    pub constant_term: bool,
+    /// Reward of a cycle with any event, replacing R_d (default: −8).
+    pub event_penalty: f64,
+}
+
+impl Default for RewardConfig {
+    fn default() -> Self {
+        Self {
+            constant_term: true,
+            event_penalty: -8.0,
+        }
+    }
+}
+
+/// The progressive curriculum of §II-D-3, advanced once per completed round.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CurriculumConfig {
+    /// Initial position tolerance (default: 0.08 m).
+    pub pos_tolerance_start_m: f64,
+    /// Final position tolerance (default: 0.01 m).
+    pub pos_tolerance_final_m: f64,
+    /// Initial quaternion-distance tolerance (default: 0.4).
+    pub quat_tolerance_start: f64,
+    /// Final quaternion-distance tolerance (default: 0.2).
+    pub quat_tolerance_final: f64,
+    /// Factor applied to both tolerances per completed round (default: 0.993).
+    pub tolerance_decay: f64,
+    /// Initial random range S of eq. 25 (default: 0.5).
+    pub range_start: f64,
+    /// Final S (default: 0.95).
+    pub range_final: f64,
+    /// Increment of S per completed round (default: 0.004).
+    pub range_step: f64,
+}
+
+impl Default for CurriculumConfig {
+    fn default() -> Self {
+        Self {
+            pos_tolerance_start_m: 0.08,
+            pos_tolerance_final_m: 0.01,
+            quat_tolerance_start: 0.4,
+            quat_tolerance_final: 0.2,
+            tolerance_decay: 0.993,
+            range_start: 0.5,
+            range_final: 0.95,
+            range_step: 0.004,
+        }
+    }
+}
+
+/// Table 4: minimum distances (m) between this arm's {upper arm, forearm, end} (rows) and the
+/// other side's {body, shoulder, upper arm, forearm, end} (columns).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CollisionLimits {
+    /// Upper-arm row (default: [0.16, 0.16, 0.14, 0.14, 0.12]).
+    pub upper_arm_m: [f64; 5],
+    /// Forearm row (default: [0.16, 0.14, 0.14, 0.14, 0.12]).
+    pub forearm_m: [f64; 5],
+    /// End-link row (default: [0.14, 0.12, 0.12, 0.12, 0.10]).
+    pub end_link_m: [f64; 5],
+}
+
+impl Default for CollisionLimits {
+    fn default() -> Self {
+        Self {
+            upper_arm_m: [0.16, 0.16, 0.14, 0.14, 0.12],
+            forearm_m: [0.16, 0.14, 0.14, 0.14, 0.12],
+            end_link_m: [0.14, 0.12, 0.12, 0.12, 0.10],
+        }
+    }
+}
+
+impl CollisionLimits {
+    /// The 15 limits in C_indx order (row-major: moving link, then the other side's link).
+    pub fn as_array(&self) -> [f64; 15] {
+        let mut out = [0.0; 15];
+        out[0..5].copy_from_slice(&self.upper_arm_m);
+        out[5..10].copy_from_slice(&self.forearm_m);
+        out[10..15].copy_from_slice(&self.end_link_m);
+        out
+    }
+}
+
+/// Gains of the joint motors in `dynamic` mode.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DynamicsConfig {
+    /// Physics sub-steps per 8 ms cycle (default: 4).
+    pub substeps: usize,
+    /// Motor stiffness (N·m/rad) (default: 2000).
+    pub motor_stiffness: f64,
+    /// Motor damping (N·m·s/rad) (default: 60).
+    pub motor_damping: f64,
+    /// Motor torque limit (N·m) (default: 500).
+    pub motor_max_torque: f64,
+}
+
+impl Default for DynamicsConfig {
+    fn default() -> Self {
+        Self {
+            substeps: 4,
+            motor_stiffness: 2000.0,
+            motor_damping: 60.0,
+            motor_max_torque: 500.0,
+        }
+    }
+}
+
+/// The `[env]` table.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EnvConfig {
+    /// Control cycle (default: 0.008 s).
+    pub cycle_s: f64,
+    /// Tool displacement per unit action per cycle (default: 1/300 m).
+    pub action_pos_scale_m: f64,
+    /// Quaternion change per unit action per cycle (default: 1/100).
+    pub action_quat_scale: f64,
+    /// Arm-angle change per unit action per cycle, in units of π rad (default: 1/100).
+    pub action_arm_angle_scale: f64,
+    /// Joint speed above which the singularity clamp acts (default: π rad/s).
+    pub max_joint_speed_rad_s: f64,
+    /// Cycles after which a round is truncated for both arms (default: 1000).
+    pub max_steps: usize,
+    /// Half width of the collision-prone zone |y| ≤ w (default: 0.20 m).
+    pub collision_prone_half_width_m: f64,
+    /// Task sampler (default: random).
+    pub scenario: Scenario,
+    /// Kinematic or dynamic joints (default: kinematic).
+    pub mode: SimMode,
+    /// Parallel environments, each with its own seed and buffer (default: 4).
+    pub num_envs: usize,
+    /// Observation groups switched on (default: all).
+    pub observation: ObservationGroups,
+    /// Reward switches (default: paper).
+    pub reward: RewardConfig,
+    /// Curriculum schedule (default: paper).
+    pub curriculum: CurriculumConfig,
+    /// Table 4 limits (default: paper).
+    pub collision_limits: CollisionLimits,
+    /// Motor gains for `dynamic` mode.
+    pub dynamics: DynamicsConfig,
+}
+
+impl Default for EnvConfig {
+    fn default() -> Self {
+        Self {
+            cycle_s: 0.008,
+            action_pos_scale_m: 1.0 / 300.0,
+            action_quat_scale: 1.0 / 100.0,
+            action_arm_angle_scale: 1.0 / 100.0,
+            max_joint_speed_rad_s: std::f64::consts::PI,
+            max_steps: 1000,
+            collision_prone_half_width_m: 0.20,
+            scenario: Scenario::Random,
+            mode: SimMode::Kinematic,
+            num_envs: 4,
+            observation: ObservationGroups::default(),
+            reward: RewardConfig::default(),
+            curriculum: CurriculumConfig::default(),
+            collision_limits: CollisionLimits::default(),
+            dynamics: DynamicsConfig::default(),
+        }
+    }
+}
+
+/// A config value outside its allowed range: the key (dotted path under `env`) and the value.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("env.{key} = {value}: {reason}")]
+pub struct ConfigValueError {
+    /// Dotted key, e.g. `curriculum.tolerance_decay`.
+    pub key: String,
+    /// The offending value as written.
+    pub value: String,
+    /// What the value must be.
+    pub reason: &'static str,
+}
+
+fn check(
+    ok: bool,
+    key: &str,
+    value: impl ToString,
+    reason: &'static str,
+) -> Result<(), ConfigValueError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(ConfigValueError {
+            key: key.to_string(),
+            value: value.to_string(),
+            reason,
+        })
+    }
+}
+
+fn positive(key: &str, v: f64) -> Result<(), ConfigValueError> {
+    check(v.is_finite() && v > 0.0, key, v, "must be finite and > 0")
+}
+
+impl EnvConfig {
+    /// Checks every range; the error names the key and value.
+    pub fn validate(&self) -> Result<(), ConfigValueError> {
+        positive("cycle_s", self.cycle_s)?;
+        positive("action_pos_scale_m", self.action_pos_scale_m)?;
+        positive("action_quat_scale", self.action_quat_scale)?;
+        positive("action_arm_angle_scale", self.action_arm_angle_scale)?;
+        positive("max_joint_speed_rad_s", self.max_joint_speed_rad_s)?;
+        check(
+            self.max_steps >= 1,
+            "max_steps",
+            self.max_steps,
+            "must be ≥ 1",
+        )?;
+        positive(
+            "collision_prone_half_width_m",
+            self.collision_prone_half_width_m,
+        )?;
+        check(self.num_envs >= 1, "num_envs", self.num_envs, "must be ≥ 1")?;
+        check(
+            self.reward.event_penalty.is_finite(),
+            "reward.event_penalty",
+            self.reward.event_penalty,
+            "must be finite",
+        )?;
+        let c = &self.curriculum;
+        positive("curriculum.pos_tolerance_start_m", c.pos_tolerance_start_m)?;
+        positive("curriculum.pos_tolerance_final_m", c.pos_tolerance_final_m)?;
+        check(
+            c.pos_tolerance_final_m <= c.pos_tolerance_start_m,
+            "curriculum.pos_tolerance_final_m",
+            c.pos_tolerance_final_m,
+            "must be ≤ pos_tolerance_start_m",
+        )?;
+        positive("curriculum.quat_tolerance_start", c.quat_tolerance_start)?;
+        positive("curriculum.quat_tolerance_final", c.quat_tolerance_final)?;
+        check(
+            c.quat_tolerance_final <= c.quat_tolerance_start,
+            "curriculum.quat_tolerance_final",
+            c.quat_tolerance_final,
+            "must be ≤ quat_tolerance_start",
+        )?;
+        check(
+            c.tolerance_decay > 0.0 && c.tolerance_decay <= 1.0,
+            "curriculum.tolerance_decay",
+            c.tolerance_decay,
+            "must be in (0, 1]",
+        )?;
+        check(
+            c.range_start > 0.0 && c.range_start <= 1.0,
+            "curriculum.range_start",
+            c.range_start,
+            "must be in (0, 1]",
+        )?;
+        check(
+            c.range_final >= c.range_start && c.range_final <= 1.0,
+            "curriculum.range_final",
+            c.range_final,
+            "must be in [range_start, 1]",
+        )?;
+        check(
+            c.range_step.is_finite() && c.range_step >= 0.0,
+            "curriculum.range_step",
+            c.range_step,
+            "must be ≥ 0",
+        )?;
+        for (name, row) in [
+            ("upper_arm_m", &self.collision_limits.upper_arm_m),
+            ("forearm_m", &self.collision_limits.forearm_m),
+            ("end_link_m", &self.collision_limits.end_link_m),
+        ] {
+            for v in row {
+                check(
+                    v.is_finite() && *v >= 0.0,
+                    &format!("collision_limits.{name}"),
+                    format!("{row:?}"),
+                    "every limit must be finite and ≥ 0",
+                )?;
+            }
+        }
+        let d = &self.dynamics;
+        check(
+            d.substeps >= 1,
+            "dynamics.substeps",
+            d.substeps,
+            "must be ≥ 1",
+        )?;
+        positive("dynamics.motor_stiffness", d.motor_stiffness)?;
+        check(
+            d.motor_damping.is_finite() && d.motor_damping >= 0.0,
+            "dynamics.motor_damping",
+            d.motor_damping,
+            "must be ≥ 0",
+        )?;
+        positive("dynamics.motor_max_torque", d.motor_max_torque)?;
+        Ok(())
+    }
+
+    /// The largest joint step per cycle before the singularity clamp acts (rad).
+    pub fn max_joint_step_rad(&self) -> f64 {
+        self.max_joint_speed_rad_s * self.cycle_s
+    }
+}

@@ -1,0 +1,402 @@
+//! The 55 observations of Table 3 per arm, their layout (`ObservationSpec`) and how they are
+//! computed from kinematic quantities.
+//!
+//! Order: S_curr (8), T_vec (pos_vec 3, quat_vec 4, quat_rev 4), C_indx (15), J_info (7 joint-limit
+//! indices, elbow 3, wrist 3), R_lim (1), θ_tar (7). Switched-off groups are left out, shrinking the
+//! vector; the spec then lists only the slots present.
+
+use nalgebra::{Point3, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::config::ObservationGroups;
+
+/// The full observation length of Table 3.
+pub const FULL_OBS_DIM: usize = 55;
+
+/// Scale of quat_vec and quat_rev: the first of 10 slerp steps changes a quaternion by at most
+/// 2·sin(π/40) ≈ 0.157 (short arc) or 2·sin(π/20) ≈ 0.313 (long arc); ×5 makes them O(1).
+pub const QUAT_STEP_SCALE: f64 = 5.0;
+/// Slerp steps from the current toward the target orientation; q1 is the first of them.
+pub const SLERP_STEPS: f64 = 10.0;
+/// θ_tar is clamped to this magnitude, since the φ = 0 target solution may leave the limits.
+pub const THETA_TAR_BOUND: f64 = 2.0;
+
+/// One slot of the observation vector.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ObsSlot {
+    /// e.g. `s_curr.pos_x`.
+    pub name: String,
+    /// Group as in the config (`s_curr`, `t_vec`, `quat_rev`, `c_indx`, `j_info`, `r_lim`, `theta_tar`).
+    pub group: String,
+    /// How the raw quantity is normalised.
+    pub normalisation: String,
+    /// Documented lower bound of the value.
+    pub min: f32,
+    /// Documented upper bound of the value.
+    pub max: f32,
+}
+
+/// The layout of one arm's observation vector.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ObservationSpec {
+    /// Groups switched on.
+    pub groups: ObservationGroups,
+    /// The slots in order.
+    pub slots: Vec<ObsSlot>,
+}
+
+/// Everything an observation is computed from, for one arm (world frame, metres, radians).
+#[derive(Clone, Copy, Debug)]
+pub struct ObsInput<'a> {
+    /// The arm's shoulder point (centre of the normalisation box).
+    pub shoulder: Point3<f64>,
+    /// Half size of the normalisation box: upper arm + forearm + end link (m).
+    pub box_half_size_m: f64,
+    /// Upper arm + forearm, the paper's r_lim (m).
+    pub reach_limit_m: f64,
+    /// Tool position.
+    pub tool_position: Point3<f64>,
+    /// Tool quaternion [w, x, y, z], hemisphere kept continuous by the caller.
+    pub tool_quat: [f64; 4],
+    /// Arm angle φ (rad).
+    pub arm_angle_rad: f64,
+    /// Target tool position.
+    pub target_position: Point3<f64>,
+    /// Target tool quaternion [w, x, y, z].
+    pub target_quat: [f64; 4],
+    /// The 15 collision indices.
+    pub collision_indices: &'a [f64; 15],
+    /// Current joints.
+    pub joints_rad: &'a [f64; 7],
+    /// Joint lower limits.
+    pub lower_rad: &'a [f64; 7],
+    /// Joint upper limits.
+    pub upper_rad: &'a [f64; 7],
+    /// Elbow point.
+    pub elbow: Point3<f64>,
+    /// Wrist point.
+    pub wrist: Point3<f64>,
+    /// IK joints at the target with φ = 0.
+    pub target_joints_rad: &'a [f64; 7],
+}
+
+/// Eq. 17 with θ_mu = 1: 2(θ − θmin)/|θmax − θmin| − 1, in [−1, 1] inside the limits.
+pub fn joint_limit_index(theta: f64, lower: f64, upper: f64) -> f64 {
+    2.0 * (theta - lower) / (upper - lower).abs() - 1.0
+}
+
+fn dot4(a: &[f64; 4], b: &[f64; 4]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]
+}
+
+/// Slerp from `q0` toward `q1` by fraction `t`, along the arc through `q1` as given (no sign
+/// flip: pass `q1` or `−q1` to choose the short or the long arc).
+pub fn slerp_along(q0: &[f64; 4], q1: &[f64; 4], t: f64) -> [f64; 4] {
+    let cos_omega = dot4(q0, q1).clamp(-1.0, 1.0);
+    let omega = cos_omega.acos();
+    let sin_omega = omega.sin();
+    let (w0, w1) = if sin_omega.abs() < 1e-9 {
+        // q1 = ±q0 along this arc: no direction to move (or a half-turn with no unique path).
+        (1.0 - t, t)
+    } else {
+        (
+            ((1.0 - t) * omega).sin() / sin_omega,
+            (t * omega).sin() / sin_omega,
+        )
+    };
+    let mut out = [0.0; 4];
+    for i in 0..4 {
+        out[i] = w0 * q0[i] + w1 * q1[i];
+    }
+    let n = dot4(&out, &out).sqrt();
+    if n > 0.0 { out.map(|c| c / n) } else { *q0 }
+}
+
+/// The first short-arc and long-arc slerp steps from `q` toward `q_tar` (eqs. 12–13).
+pub fn slerp_first_steps(q: &[f64; 4], q_tar: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
+    let neg = q_tar.map(|c| -c);
+    let (short, long) = if dot4(q, q_tar) >= 0.0 {
+        (*q_tar, neg)
+    } else {
+        (neg, *q_tar)
+    };
+    let t = 1.0 / SLERP_STEPS;
+    (slerp_along(q, &short, t), slerp_along(q, &long, t))
+}
+
+impl ObservationSpec {
+    /// The layout for the given groups.
+    pub fn new(groups: ObservationGroups) -> Self {
+        let mut slots = Vec::with_capacity(FULL_OBS_DIM);
+        let mut add = |group: &str, names: &[&str], norm: &str, min: f32, max: f32| {
+            for n in names {
+                slots.push(ObsSlot {
+                    name: format!("{group}.{n}"),
+                    group: group.to_string(),
+                    normalisation: norm.to_string(),
+                    min,
+                    max,
+                });
+            }
+        };
+        const BOX: &str = "(p − shoulder) / (upper arm + forearm + end link)";
+        if groups.s_curr {
+            add("s_curr", &["pos_x", "pos_y", "pos_z"], BOX, -1.0, 1.0);
+            add(
+                "s_curr",
+                &["quat_w"],
+                "unit quaternion, sign kept continuous",
+                -1.0,
+                1.0,
+            );
+            add(
+                "s_curr",
+                &["quat_x", "quat_y", "quat_z"],
+                "unit quaternion",
+                -1.0,
+                1.0,
+            );
+            add("s_curr", &["arm_angle"], "φ / π", -1.0, 1.0);
+        }
+        if groups.t_vec {
+            add(
+                "t_vec",
+                &["pos_vec_x", "pos_vec_y", "pos_vec_z"],
+                "(p_curr − p_tar) / (upper arm + forearm + end link)",
+                -2.0,
+                2.0,
+            );
+            add(
+                "t_vec",
+                &["quat_vec_w", "quat_vec_x", "quat_vec_y", "quat_vec_z"],
+                "5 · (q1 − q_curr), q1 the first of 10 short-arc slerp steps",
+                -0.8,
+                0.8,
+            );
+        }
+        if groups.quat_rev {
+            add(
+                "quat_rev",
+                &["quat_rev_w", "quat_rev_x", "quat_rev_y", "quat_rev_z"],
+                "5 · (q_rev − q_curr), q_rev the first of 10 long-arc slerp steps",
+                -1.6,
+                1.6,
+            );
+        }
+        if groups.c_indx {
+            let names: Vec<String> = crate::collision::MOVING_LINKS
+                .iter()
+                .flat_map(|m| {
+                    crate::collision::OTHER_LINKS
+                        .iter()
+                        .map(move |o| format!("{m}_vs_other_{o}"))
+                })
+                .collect();
+            let names: Vec<&str> = names.iter().map(String::as_str).collect();
+            add(
+                "c_indx",
+                &names,
+                "d_lim − d_curr + 1, clamped to [0, 2]",
+                0.0,
+                2.0,
+            );
+        }
+        if groups.j_info {
+            let names: Vec<String> = (1..=7).map(|i| format!("joint_limit_{i}")).collect();
+            let names: Vec<&str> = names.iter().map(String::as_str).collect();
+            add("j_info", &names, "2(θ − θmin)/|θmax − θmin| − 1", -1.0, 1.0);
+            add("j_info", &["elbow_x", "elbow_y", "elbow_z"], BOX, -1.0, 1.0);
+            add("j_info", &["wrist_x", "wrist_y", "wrist_z"], BOX, -1.0, 1.0);
+        }
+        if groups.r_lim {
+            add(
+                "r_lim",
+                &["reach_index"],
+                "‖P_wrist − P_shoulder‖ / (upper arm + forearm)",
+                0.0,
+                1.0,
+            );
+        }
+        if groups.theta_tar {
+            let names: Vec<String> = (1..=7).map(|i| format!("target_joint_{i}")).collect();
+            let names: Vec<&str> = names.iter().map(String::as_str).collect();
+            add(
+                "theta_tar",
+                &names,
+                "2(θ_tar − θmin)/|θmax − θmin| − 1, clamped to [−2, 2]",
+                -2.0,
+                2.0,
+            );
+        }
+        Self { groups, slots }
+    }
+
+    /// Length of the observation vector.
+    pub fn dim(&self) -> usize {
+        self.slots.len()
+    }
+
+    /// Writes the observation into `out[..self.dim()]`; allocates nothing.
+    pub fn write(&self, input: &ObsInput, out: &mut [f32]) {
+        let g = &self.groups;
+        let mut k = 0;
+        let mut push = |v: f64| {
+            out[k] = v as f32;
+            k += 1;
+        };
+        let scale = 1.0 / input.box_half_size_m;
+        let rel = |p: &Point3<f64>| -> Vector3<f64> { (p - input.shoulder) * scale };
+        if g.s_curr {
+            let p = rel(&input.tool_position);
+            p.iter().for_each(|&c| push(c));
+            input.tool_quat.iter().for_each(|&c| push(c));
+            push(input.arm_angle_rad / std::f64::consts::PI);
+        }
+        let quat_steps = || slerp_first_steps(&input.tool_quat, &input.target_quat);
+        if g.t_vec {
+            let v = (input.tool_position - input.target_position) * scale;
+            v.iter().for_each(|&c| push(c));
+            let (q1, _) = quat_steps();
+            for i in 0..4 {
+                push(QUAT_STEP_SCALE * (q1[i] - input.tool_quat[i]));
+            }
+        }
+        if g.quat_rev {
+            let (_, q_rev) = quat_steps();
+            for i in 0..4 {
+                push(QUAT_STEP_SCALE * (q_rev[i] - input.tool_quat[i]));
+            }
+        }
+        if g.c_indx {
+            input.collision_indices.iter().for_each(|&c| push(c));
+        }
+        if g.j_info {
+            for i in 0..7 {
+                push(joint_limit_index(
+                    input.joints_rad[i],
+                    input.lower_rad[i],
+                    input.upper_rad[i],
+                ));
+            }
+            rel(&input.elbow).iter().for_each(|&c| push(c));
+            rel(&input.wrist).iter().for_each(|&c| push(c));
+        }
+        if g.r_lim {
+            push((input.wrist - input.shoulder).norm() / input.reach_limit_m);
+        }
+        if g.theta_tar {
+            for i in 0..7 {
+                let v = joint_limit_index(
+                    input.target_joints_rad[i],
+                    input.lower_rad[i],
+                    input.upper_rad[i],
+                );
+                push(v.clamp(-THETA_TAR_BOUND, THETA_TAR_BOUND));
+            }
+        }
+        debug_assert_eq!(k, self.dim());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn full_spec_has_55_slots_in_table_3_order() {
+        let spec = ObservationSpec::new(ObservationGroups::default());
+        assert_eq!(spec.dim(), FULL_OBS_DIM);
+        assert_eq!(spec.slots[0].name, "s_curr.pos_x");
+        assert_eq!(spec.slots[7].name, "s_curr.arm_angle");
+        assert_eq!(spec.slots[8].name, "t_vec.pos_vec_x");
+        assert_eq!(spec.slots[15].name, "quat_rev.quat_rev_w");
+        assert_eq!(spec.slots[19].name, "c_indx.upper_arm_vs_other_body");
+        assert_eq!(spec.slots[33].name, "c_indx.end_link_vs_other_end_link");
+        assert_eq!(spec.slots[34].name, "j_info.joint_limit_1");
+        assert_eq!(spec.slots[47].name, "r_lim.reach_index");
+        assert_eq!(spec.slots[54].name, "theta_tar.target_joint_7");
+    }
+
+    #[test]
+    fn switched_off_groups_shrink_the_vector() {
+        let all = ObservationGroups::default();
+        let cases = [
+            (
+                ObservationGroups {
+                    s_curr: false,
+                    ..all
+                },
+                8,
+            ),
+            (
+                ObservationGroups {
+                    t_vec: false,
+                    ..all
+                },
+                7,
+            ),
+            (
+                ObservationGroups {
+                    quat_rev: false,
+                    ..all
+                },
+                4,
+            ),
+            (
+                ObservationGroups {
+                    c_indx: false,
+                    ..all
+                },
+                15,
+            ),
+            (
+                ObservationGroups {
+                    j_info: false,
+                    ..all
+                },
+                13,
+            ),
+            (
+                ObservationGroups {
+                    r_lim: false,
+                    ..all
+                },
+                1,
+            ),
+            (
+                ObservationGroups {
+                    theta_tar: false,
+                    ..all
+                },
+                7,
+            ),
+        ];
+        for (groups, removed) in cases {
+            assert_eq!(
+                ObservationSpec::new(groups).dim(),
+                FULL_OBS_DIM - removed,
+                "{groups:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn slerp_steps_are_a_tenth_of_the_arc() {
+        // 90° about z from identity: short arc 90°, long arc 270°; quaternion half-angles 45° / 135°.
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let q = [1.0, 0.0, 0.0, 0.0];
+        let q_tar = [h, 0.0, 0.0, h];
+        let (q1, q_rev) = slerp_first_steps(&q, &q_tar);
+        let a1 = std::f64::consts::FRAC_PI_4 / 10.0;
+        assert!(
+            (q1[0] - a1.cos()).abs() < 1e-12 && (q1[3] - a1.sin()).abs() < 1e-12,
+            "{q1:?}"
+        );
+        // Long arc toward −q_tar: half-angle 135° the other way round.
+        let a2 = 3.0 * std::f64::consts::FRAC_PI_4 / 10.0;
+        assert!(
+            (q_rev[0] - a2.cos()).abs() < 1e-12 && (q_rev[3] + a2.sin()).abs() < 1e-12,
+            "{q_rev:?}"
+        );
+    }
+}
