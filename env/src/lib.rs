@@ -6,7 +6,14 @@ pub mod capsule;
 pub mod collision;
 pub mod config;
 pub mod curriculum;
+pub mod ik;
+pub mod kinematics;
 pub mod observation;
+mod paden_kahan;
 pub mod reward;
+pub mod robot;
 
 pub use capsule::Capsule;
+pub use ik::IkError;
+pub use kinematics::ArmFk;
+pub use robot::{ArmModel, ArmSide, DualArmRobot, JointLimits, RobotConfig, RobotError};

@@ -1,0 +1,2 @@
+//! Criterion benches of the arm kinematics: `fk/arm` and `ik/solve`.
+fn main() {}

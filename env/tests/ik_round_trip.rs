@@ -1,0 +1,95 @@
+//! FK∘IK round trips on the shipped robot: 10 000 seeded random in-limit configurations per arm.
+
+use std::path::Path;
+
+use dual_arm_env::{ArmModel, ArmSide, DualArmRobot};
+use nalgebra::Isometry3;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+const CONFIGURATIONS: usize = 10_000;
+const TOLERANCE: f64 = 1e-9;
+
+fn robot() -> DualArmRobot {
+    DualArmRobot::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/dual_arm.toml"))
+        .expect("shipped robot loads")
+}
+
+fn random_in_limits(arm: &ArmModel, rng: &mut ChaCha8Rng) -> [f64; 7] {
+    let l = arm.limits();
+    std::array::from_fn(|i| rng.random_range(l.lower_rad[i]..=l.upper_rad[i]))
+}
+
+/// Position error (m) and rotation angle (rad) between two poses.
+fn pose_error(a: &Isometry3<f64>, b: &Isometry3<f64>) -> (f64, f64) {
+    (
+        (a.translation.vector - b.translation.vector).norm(),
+        a.rotation.angle_to(&b.rotation),
+    )
+}
+
+fn angle_difference(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(std::f64::consts::TAU);
+    d.min(std::f64::consts::TAU - d)
+}
+
+fn round_trips(side: ArmSide, seed: u64) {
+    let robot = robot();
+    let arm = robot.arm(side);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let (mut worst_pose, mut worst_angle, mut worst_phi, mut worst_joint) =
+        (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for _ in 0..CONFIGURATIONS {
+        let q = random_in_limits(arm, &mut rng);
+        let pose = arm.fk(&q).tool;
+        let own_phi = arm.arm_angle(&q);
+
+        // IK from the configuration's own pose and φ with near = itself returns it.
+        let back = arm
+            .ik(&pose, own_phi, &q)
+            .expect("in-limit pose is reachable");
+        for i in 0..7 {
+            worst_joint = worst_joint.max((back[i] - q[i]).abs());
+        }
+
+        // A random φ keeps the pose and reads back.
+        let phi = rng.random_range(-3.1..3.1);
+        let near = random_in_limits(arm, &mut rng);
+        let solved = arm
+            .ik(&pose, phi, &near)
+            .expect("any arm angle is solvable");
+        let (dp, da) = pose_error(&arm.fk(&solved).tool, &pose);
+        worst_pose = worst_pose.max(dp);
+        worst_angle = worst_angle.max(da);
+        worst_phi = worst_phi.max(angle_difference(arm.arm_angle(&solved), phi));
+    }
+    assert!(
+        worst_pose < TOLERANCE,
+        "{side}: position error {worst_pose:e} m"
+    );
+    assert!(
+        worst_angle < TOLERANCE,
+        "{side}: rotation error {worst_angle:e} rad"
+    );
+    assert!(
+        worst_phi < TOLERANCE,
+        "{side}: arm angle error {worst_phi:e} rad"
+    );
+    assert!(
+        worst_joint < TOLERANCE,
+        "{side}: joint error {worst_joint:e} rad"
+    );
+    eprintln!(
+        "{side}: pose {worst_pose:.1e} m / {worst_angle:.1e} rad, φ {worst_phi:.1e}, joints {worst_joint:.1e}"
+    );
+}
+
+#[test]
+fn right_arm_fk_of_ik_reproduces_pose_and_arm_angle() {
+    round_trips(ArmSide::Right, 1);
+}
+
+#[test]
+fn left_arm_fk_of_ik_reproduces_pose_and_arm_angle() {
+    round_trips(ArmSide::Left, 2);
+}
