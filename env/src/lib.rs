@@ -6,12 +6,16 @@ pub mod capsule;
 pub mod collision;
 pub mod config;
 pub mod curriculum;
+pub mod env;
 pub mod ik;
 pub mod kinematics;
 pub mod observation;
 mod paden_kahan;
 pub mod reward;
 pub mod robot;
+pub mod task;
+pub mod vec_env;
+pub mod world;
 
 pub use capsule::Capsule;
 pub use ik::IkError;

@@ -1,0 +1,617 @@
+//! `DualArmEnv`: one dual-arm robot, both agents acting in the same 8 ms cycle, with the safety
+//! layer of SPEC §5 between the actions and the joints.
+//!
+//! Per cycle and arm: action → desired tool pose and arm angle → IK → checks in order *reach*
+//! (no IK solution, or R_lim > 1: hold), *joint limit* (solution outside the limits: hold),
+//! *singularity* (a joint faster than the speed limit: the move is clamped), then *self-collision*
+//! on the clamped configurations of both arms (every arm with a moving link in a colliding pair
+//! holds). A cycle with any event earns the event penalty instead of R_d. Events never end a round.
+
+use std::sync::Arc;
+
+use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::collision::{CollisionHits, PairDistances, collision_indices};
+use crate::config::{EnvConfig, Scenario, SimMode};
+use crate::curriculum::Curriculum;
+use crate::kinematics::ArmFk;
+use crate::observation::{FULL_OBS_DIM, ObsInput, ObservationSpec};
+use crate::reward::{DenseReward, dense_reward, quat_distance};
+use crate::robot::{ArmModel, ArmSide, DualArmRobot};
+use crate::task::{Task, TaskError, TaskSampler, arm_capsules};
+use crate::world::{DynamicWorld, WorldError};
+
+/// In `dynamic` mode, the largest |IK target − measured joint| one cycle may leave (rad): the
+/// motors' position error when the target moves at the full singularity-clamp speed.
+pub const DYNAMIC_TRACKING_BOUND_RAD: f64 = 0.02;
+
+/// An observation vector; the first `ObservationSpec::dim()` entries are used.
+pub type Observation = [f32; FULL_OBS_DIM];
+
+/// One cycle's safety-layer interventions for one arm, by kind.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Events {
+    /// A pair of capsules came closer than its Table 4 limit: the arm held.
+    pub self_collision: bool,
+    /// The IK solution left a joint's limits: the arm held.
+    pub joint_limit: bool,
+    /// No IK solution, or the wrist beyond r_lim: the arm held.
+    pub reach: bool,
+    /// A joint would have moved faster than the speed limit: the move was clamped.
+    pub singularity: bool,
+}
+
+impl Events {
+    /// Whether any event happened.
+    pub fn any(&self) -> bool {
+        self.self_collision || self.joint_limit || self.reach || self.singularity
+    }
+
+    /// Accumulates another cycle's events.
+    pub fn merge(&mut self, other: &Events) {
+        self.self_collision |= other.self_collision;
+        self.joint_limit |= other.joint_limit;
+        self.reach |= other.reach;
+        self.singularity |= other.singularity;
+    }
+}
+
+/// What one arm got from one cycle.
+#[derive(Clone, Copy, Debug)]
+pub struct ArmStep {
+    /// The observation after the cycle (the transition's s').
+    pub observation: Observation,
+    /// Reward of the cycle.
+    pub reward: f32,
+    /// Dense reward terms (reported even on event cycles).
+    pub dense: DenseReward,
+    /// Events of the cycle.
+    pub events: Events,
+    /// The arm reached its target within the current tolerances this cycle.
+    pub terminated: bool,
+    /// The round hit `max_steps` before the arm reached its target.
+    pub truncated: bool,
+    /// The arm acted this cycle; false while it waits, reached, for the other arm (no transition).
+    pub active: bool,
+    /// Tool position error after the cycle (m).
+    pub pos_error_m: f64,
+    /// Tool orientation error after the cycle (quaternion distance).
+    pub quat_error: f64,
+    /// The 15 collision indices after the cycle.
+    pub collision_indices: [f64; 15],
+}
+
+/// What one cycle gave both arms.
+#[derive(Clone, Copy, Debug)]
+pub struct StepResult {
+    /// Right arm.
+    pub right: ArmStep,
+    /// Left arm.
+    pub left: ArmStep,
+    /// The round is over (both reached, or truncated); call `reset` before the next step.
+    pub round_ended: bool,
+    /// The round ended with both arms at their targets.
+    pub round_succeeded: bool,
+}
+
+impl StepResult {
+    /// The step of one arm.
+    pub fn arm(&self, side: ArmSide) -> &ArmStep {
+        match side {
+            ArmSide::Right => &self.right,
+            ArmSide::Left => &self.left,
+        }
+    }
+}
+
+/// Errors of the environment.
+#[derive(Debug, thiserror::Error)]
+pub enum EnvError {
+    /// The task sampler failed.
+    #[error(transparent)]
+    Task(#[from] TaskError),
+    /// The rapier world could not be built or stepped.
+    #[error(transparent)]
+    World(#[from] WorldError),
+    /// An action contained NaN or infinity.
+    #[error("{side:?} arm action {action:?} is not finite")]
+    NonFiniteAction {
+        /// Which arm.
+        side: ArmSide,
+        /// The action as given.
+        action: [f32; 8],
+    },
+    /// The environment was stepped after its round ended without a reset.
+    #[error("step after the round ended: call reset first")]
+    RoundOver,
+}
+
+/// The state of one arm in a round.
+#[derive(Clone, Copy, Debug)]
+struct ArmState {
+    joints: [f64; 7],
+    fk: ArmFk,
+    /// Tool quaternion [w, x, y, z] with its sign kept continuous from cycle to cycle.
+    quat: [f64; 4],
+    arm_angle_rad: f64,
+    target_tool: Isometry3<f64>,
+    target_quat: [f64; 4],
+    /// IK joints at the target with φ = 0 (θ_tar).
+    target_joints_phi0: [f64; 7],
+    reached: bool,
+}
+
+fn quat_array(q: &UnitQuaternion<f64>) -> [f64; 4] {
+    [q.w, q.i, q.j, q.k]
+}
+
+/// `q` with its sign chosen to be continuous with `prev` (w ≥ 0 when there is no previous).
+fn continuous_sign(q: [f64; 4], prev: Option<&[f64; 4]>) -> [f64; 4] {
+    let d = match prev {
+        Some(p) => q[0] * p[0] + q[1] * p[1] + q[2] * p[2] + q[3] * p[3],
+        None => q[0],
+    };
+    if d < 0.0 { q.map(|c| -c) } else { q }
+}
+
+fn wrap_angle(a: f64) -> f64 {
+    let two_pi = std::f64::consts::TAU;
+    let w = (a + std::f64::consts::PI).rem_euclid(two_pi) - std::f64::consts::PI;
+    if w <= -std::f64::consts::PI {
+        w + two_pi
+    } else {
+        w
+    }
+}
+
+impl ArmState {
+    fn new(
+        arm: &ArmModel,
+        start: &[f64; 7],
+        target_tool: Isometry3<f64>,
+        target_joints: &[f64; 7],
+    ) -> Self {
+        let fk = arm.fk(start);
+        let target_quat = continuous_sign(quat_array(&target_tool.rotation), None);
+        // θ_tar: the φ = 0 solution nearest the drawn target joints; where φ = 0 has no solution the
+        // drawn joints stand in (documented in the observation spec).
+        let target_joints_phi0 = arm
+            .ik(&target_tool, 0.0, target_joints)
+            .unwrap_or(*target_joints);
+        Self {
+            joints: *start,
+            fk,
+            quat: continuous_sign(quat_array(&fk.tool.rotation), None),
+            arm_angle_rad: arm.arm_angle(start),
+            target_tool,
+            target_quat,
+            target_joints_phi0,
+            reached: false,
+        }
+    }
+
+    fn set_joints(&mut self, arm: &ArmModel, joints: &[f64; 7]) {
+        self.joints = *joints;
+        self.fk = arm.fk(joints);
+        self.quat = continuous_sign(quat_array(&self.fk.tool.rotation), Some(&self.quat));
+        self.arm_angle_rad = arm.arm_angle(joints);
+    }
+
+    fn pos_error_m(&self) -> f64 {
+        (self.target_tool.translation.vector - self.fk.tool.translation.vector).norm()
+    }
+
+    fn quat_error(&self) -> f64 {
+        quat_distance(&self.quat, &self.target_quat)
+    }
+}
+
+/// A proposed move of one arm after the reach, joint-limit and singularity checks.
+#[derive(Clone, Copy, Debug)]
+struct Proposal {
+    joints: [f64; 7],
+    moves: bool,
+    events: Events,
+}
+
+/// One dual-arm environment.
+pub struct DualArmEnv {
+    robot: Arc<DualArmRobot>,
+    config: EnvConfig,
+    spec: ObservationSpec,
+    sampler: TaskSampler,
+    limits_m: [f64; 15],
+    rng: ChaCha8Rng,
+    arms: [ArmState; 2],
+    observations: [Observation; 2],
+    cycle_in_round: usize,
+    round_over: bool,
+    world: Option<DynamicWorld>,
+    tracking_error_rad: f64,
+}
+
+const SIDES: [ArmSide; 2] = [ArmSide::Right, ArmSide::Left];
+
+fn index(side: ArmSide) -> usize {
+    match side {
+        ArmSide::Right => 0,
+        ArmSide::Left => 1,
+    }
+}
+
+impl DualArmEnv {
+    /// An environment with its own RNG seed; the first round is sampled at S = `range`.
+    pub fn new(
+        robot: Arc<DualArmRobot>,
+        config: &EnvConfig,
+        seed: u64,
+        range: f64,
+    ) -> Result<Self, EnvError> {
+        let limits_m = config.collision_limits.as_array();
+        let sampler = TaskSampler {
+            scenario: config.scenario,
+            limits_m,
+            collision_prone_half_width_m: config.collision_prone_half_width_m,
+        };
+        let world = match config.mode {
+            SimMode::Kinematic => None,
+            SimMode::Dynamic => Some(DynamicWorld::new(&robot, &config.dynamics, config.cycle_s)?),
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let task = sampler.sample(&robot, range, &mut rng)?;
+        let arms = [
+            ArmState::new(
+                &robot.right,
+                &task.right.start_joints,
+                task.right.target_tool,
+                &task.right.target_joints,
+            ),
+            ArmState::new(
+                &robot.left,
+                &task.left.start_joints,
+                task.left.target_tool,
+                &task.left.target_joints,
+            ),
+        ];
+        let mut env = Self {
+            spec: ObservationSpec::new(config.observation),
+            robot,
+            config: config.clone(),
+            sampler,
+            limits_m,
+            rng,
+            arms,
+            observations: [[0.0; FULL_OBS_DIM]; 2],
+            cycle_in_round: 0,
+            round_over: false,
+            world,
+            tracking_error_rad: 0.0,
+        };
+        env.start_round(task);
+        Ok(env)
+    }
+
+    /// The robot.
+    pub fn robot(&self) -> &Arc<DualArmRobot> {
+        &self.robot
+    }
+
+    /// The observation layout.
+    pub fn spec(&self) -> &ObservationSpec {
+        &self.spec
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &EnvConfig {
+        &self.config
+    }
+
+    /// The current observation of one arm (`spec().dim()` values).
+    pub fn observation(&self, side: ArmSide) -> &[f32] {
+        &self.observations[index(side)][..self.spec.dim()]
+    }
+
+    /// Current joints of one arm (rad).
+    pub fn joints(&self, side: ArmSide) -> &[f64; 7] {
+        &self.arms[index(side)].joints
+    }
+
+    /// Current forward kinematics of one arm.
+    pub fn arm_fk(&self, side: ArmSide) -> &ArmFk {
+        &self.arms[index(side)].fk
+    }
+
+    /// Whether an arm has reached its target in this round.
+    pub fn reached(&self, side: ArmSide) -> bool {
+        self.arms[index(side)].reached
+    }
+
+    /// In `dynamic` mode, the largest |IK target − measured joint| after the last cycle (rad);
+    /// 0 in `kinematic` mode.
+    pub fn tracking_error_rad(&self) -> f64 {
+        self.tracking_error_rad
+    }
+
+    /// Cycles since the round started.
+    pub fn cycle_in_round(&self) -> usize {
+        self.cycle_in_round
+    }
+
+    /// The RNG state, for checkpoints.
+    pub fn rng(&self) -> &ChaCha8Rng {
+        &self.rng
+    }
+
+    /// Restores the RNG state from a checkpoint.
+    pub fn set_rng(&mut self, rng: ChaCha8Rng) {
+        self.rng = rng;
+    }
+
+    /// Starts a new round with a task sampled at S = `range`.
+    pub fn reset(&mut self, range: f64) -> Result<(), EnvError> {
+        let task = self.sampler.sample(&self.robot, range, &mut self.rng)?;
+        self.start_round(task);
+        Ok(())
+    }
+
+    /// Starts a new round with the given task (evaluation).
+    pub fn start_round(&mut self, task: Task) {
+        self.arms = [
+            ArmState::new(
+                &self.robot.right,
+                &task.right.start_joints,
+                task.right.target_tool,
+                &task.right.target_joints,
+            ),
+            ArmState::new(
+                &self.robot.left,
+                &task.left.start_joints,
+                task.left.target_tool,
+                &task.left.target_joints,
+            ),
+        ];
+        if let Some(world) = &mut self.world {
+            world.set_joints(&task.right.start_joints, &task.left.start_joints);
+        }
+        self.cycle_in_round = 0;
+        self.round_over = false;
+        self.refresh_observations();
+    }
+
+    fn arm_model(&self, side: ArmSide) -> &ArmModel {
+        self.robot.arm(side)
+    }
+
+    /// Action → desired pose → IK → reach, joint-limit and singularity checks.
+    fn propose(&self, side: ArmSide, action: &[f32; 8]) -> Proposal {
+        let arm = self.arm_model(side);
+        let state = &self.arms[index(side)];
+        let hold = |events: Events| Proposal {
+            joints: state.joints,
+            moves: false,
+            events,
+        };
+        let c = &self.config;
+        let a = action.map(|v| f64::from(v).clamp(-1.0, 1.0));
+        let position = state.fk.tool.translation.vector
+            + Vector3::new(a[0], a[1], a[2]) * c.action_pos_scale_m;
+        let q = &state.quat;
+        let raw = Quaternion::new(
+            q[0] + a[3] * c.action_quat_scale,
+            q[1] + a[4] * c.action_quat_scale,
+            q[2] + a[5] * c.action_quat_scale,
+            q[3] + a[6] * c.action_quat_scale,
+        );
+        let rotation = UnitQuaternion::from_quaternion(raw);
+        let arm_angle = wrap_angle(
+            state.arm_angle_rad + a[7] * std::f64::consts::PI * c.action_arm_angle_scale,
+        );
+        let desired = Isometry3::from_parts(Translation3::from(position), rotation);
+
+        let Ok(solution) = arm.ik(&desired, arm_angle, &state.joints) else {
+            return hold(Events {
+                reach: true,
+                ..Events::default()
+            });
+        };
+        let solved = arm.fk(&solution);
+        if (solved.wrist - solved.shoulder).norm() > arm.reach_limit_m() {
+            return hold(Events {
+                reach: true,
+                ..Events::default()
+            });
+        }
+        if !arm.within_limits(&solution) {
+            return hold(Events {
+                joint_limit: true,
+                ..Events::default()
+            });
+        }
+        let max_step = c.max_joint_step_rad();
+        let mut joints = solution;
+        let mut events = Events::default();
+        for (j, cur) in joints.iter_mut().zip(state.joints.iter()) {
+            let step = *j - cur;
+            if step.abs() > max_step {
+                *j = cur + step.clamp(-max_step, max_step);
+                events.singularity = true;
+            }
+        }
+        Proposal {
+            joints,
+            moves: true,
+            events,
+        }
+    }
+
+    fn distances(&self, right: &ArmFk, left: &ArmFk) -> PairDistances {
+        PairDistances::compute(&self.robot.body, &arm_capsules(right), &arm_capsules(left))
+    }
+
+    /// Steps both arms one cycle with their actions (an arm that has reached ignores its action).
+    pub fn step(
+        &mut self,
+        actions: &[[f32; 8]; 2],
+        curriculum: &Curriculum,
+    ) -> Result<StepResult, EnvError> {
+        if self.round_over {
+            return Err(EnvError::RoundOver);
+        }
+        for side in SIDES {
+            let action = actions[index(side)];
+            if action.iter().any(|v| !v.is_finite()) {
+                return Err(EnvError::NonFiniteAction { side, action });
+            }
+        }
+        let active = [!self.arms[0].reached, !self.arms[1].reached];
+        let mut proposals = [Proposal {
+            joints: self.arms[0].joints,
+            moves: false,
+            events: Events::default(),
+        }; 2];
+        proposals[1].joints = self.arms[1].joints;
+        for side in SIDES {
+            let i = index(side);
+            if active[i] {
+                proposals[i] = self.propose(side, &actions[i]);
+            }
+        }
+
+        // Self-collision on the clamped configurations; holding one arm can expose a collision of
+        // the other with the held pose, so repeat until no moving arm is in a colliding pair.
+        for _ in 0..3 {
+            let fk_r = self.robot.right.fk(&proposals[0].joints);
+            let fk_l = self.robot.left.fk(&proposals[1].joints);
+            let d = self.distances(&fk_r, &fk_l);
+            let hits = CollisionHits::from_distances(&d, &self.limits_m, &self.limits_m);
+            let mut changed = false;
+            for (i, hit) in [hits.right, hits.left].into_iter().enumerate() {
+                if hit && proposals[i].moves {
+                    proposals[i].joints = self.arms[i].joints;
+                    proposals[i].moves = false;
+                    proposals[i].events.self_collision = true;
+                    changed = true;
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+
+        let previous_tool = [
+            self.arms[0].fk.tool.translation.vector,
+            self.arms[1].fk.tool.translation.vector,
+        ];
+        match &mut self.world {
+            None => {
+                for side in SIDES {
+                    let i = index(side);
+                    let arm = self.robot.arm(side);
+                    self.arms[i].set_joints(arm, &proposals[i].joints);
+                }
+            }
+            Some(world) => {
+                let (measured_r, measured_l) =
+                    world.track(&proposals[0].joints, &proposals[1].joints)?;
+                let robot = Arc::clone(&self.robot);
+                self.arms[0].set_joints(&robot.right, &measured_r);
+                self.arms[1].set_joints(&robot.left, &measured_l);
+            }
+        }
+        self.cycle_in_round += 1;
+
+        let (pos_tol, quat_tol) = (curriculum.pos_tolerance_m, curriculum.quat_tolerance);
+        let mut terminated = [false; 2];
+        let mut dense = [DenseReward::default(); 2];
+        let mut rewards = [0.0f32; 2];
+        for i in 0..2 {
+            let s = &self.arms[i];
+            dense[i] = dense_reward(
+                &previous_tool[i],
+                &s.fk.tool.translation.vector,
+                &s.target_tool.translation.vector,
+                &s.quat,
+                &s.target_quat,
+                self.config.reward.constant_term,
+            );
+            rewards[i] = if proposals[i].events.any() {
+                self.config.reward.event_penalty as f32
+            } else {
+                dense[i].total as f32
+            };
+            if active[i] && s.pos_error_m() < pos_tol && s.quat_error() < quat_tol {
+                terminated[i] = true;
+            }
+        }
+        for i in 0..2 {
+            self.arms[i].reached |= terminated[i];
+        }
+        let succeeded = self.arms[0].reached && self.arms[1].reached;
+        let timed_out = !succeeded && self.cycle_in_round >= self.config.max_steps;
+        self.round_over = succeeded || timed_out;
+        let c_idx = self.refresh_observations();
+
+        let arm_step = |i: usize| ArmStep {
+            observation: self.observations[i],
+            reward: rewards[i],
+            dense: dense[i],
+            events: proposals[i].events,
+            terminated: terminated[i],
+            truncated: timed_out && active[i] && !terminated[i],
+            active: active[i],
+            pos_error_m: self.arms[i].pos_error_m(),
+            quat_error: self.arms[i].quat_error(),
+            collision_indices: c_idx[i],
+        };
+        Ok(StepResult {
+            right: arm_step(0),
+            left: arm_step(1),
+            round_ended: self.round_over,
+            round_succeeded: succeeded,
+        })
+    }
+
+    /// Recomputes both observations; returns both arms' collision indices.
+    fn refresh_observations(&mut self) -> [[f64; 15]; 2] {
+        let d = self.distances(&self.arms[0].fk, &self.arms[1].fk);
+        let c = [
+            collision_indices(&d.for_right(), &self.limits_m),
+            collision_indices(&d.for_left(), &self.limits_m),
+        ];
+        for side in SIDES {
+            let i = index(side);
+            let arm = self.robot.arm(side);
+            let s = &self.arms[i];
+            let lim = arm.limits();
+            let input = ObsInput {
+                shoulder: arm.shoulder_point(),
+                box_half_size_m: arm.upper_arm_length_m()
+                    + arm.forearm_length_m()
+                    + arm.end_link_length_m(),
+                reach_limit_m: arm.reach_limit_m(),
+                tool_position: Point3::from(s.fk.tool.translation.vector),
+                tool_quat: s.quat,
+                arm_angle_rad: s.arm_angle_rad,
+                target_position: Point3::from(s.target_tool.translation.vector),
+                target_quat: s.target_quat,
+                collision_indices: &c[i],
+                joints_rad: &s.joints,
+                lower_rad: &lim.lower_rad,
+                upper_rad: &lim.upper_rad,
+                elbow: s.fk.elbow,
+                wrist: s.fk.wrist,
+                target_joints_rad: &s.target_joints_phi0,
+            };
+            self.spec.write(&input, &mut self.observations[i]);
+        }
+        c
+    }
+
+    /// The scenario this environment samples.
+    pub fn scenario(&self) -> Scenario {
+        self.config.scenario
+    }
+}

@@ -1,0 +1,546 @@
+//! The environment's contracts: safety-layer events on constructed states, dual-agent rounds,
+//! observation bounds, determinism across thread counts, task samplers, rapier agreement.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use dual_arm_env::collision::{PairDistances, segment_distance_m};
+use dual_arm_env::config::{EnvConfig, Scenario};
+use dual_arm_env::curriculum::Curriculum;
+use dual_arm_env::env::{DualArmEnv, StepResult};
+use dual_arm_env::observation::ObservationSpec;
+use dual_arm_env::task::{
+    ArmTask, Task, TaskSampler, arm_capsules, fixed_tool_rotation, sample_joints,
+};
+use dual_arm_env::vec_env::VecEnv;
+use dual_arm_env::world::RobotWorld;
+use dual_arm_env::{ArmModel, ArmSide, DualArmRobot};
+use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn robot() -> Arc<DualArmRobot> {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/dual_arm.toml");
+    Arc::new(DualArmRobot::load(&path).expect("default robot loads"))
+}
+
+fn final_curriculum() -> Curriculum {
+    Curriculum::final_values(EnvConfig::default().curriculum)
+}
+
+/// A task whose targets are the start poses of the given far configurations.
+fn task(
+    robot: &DualArmRobot,
+    start_r: [f64; 7],
+    start_l: [f64; 7],
+    far_r: [f64; 7],
+    far_l: [f64; 7],
+) -> Task {
+    Task {
+        right: ArmTask {
+            start_joints: start_r,
+            target_joints: far_r,
+            target_tool: robot.right.fk(&far_r).tool,
+        },
+        left: ArmTask {
+            start_joints: start_l,
+            target_joints: far_l,
+            target_tool: robot.left.fk(&far_l).tool,
+        },
+    }
+}
+
+fn middle(arm: &ArmModel) -> [f64; 7] {
+    arm.limits().middle_rad()
+}
+
+const ZERO: [f32; 8] = [0.0; 8];
+
+/// The tool pose whose wrist point is `wrist` with the tool at rotation `rot`.
+fn tool_for_wrist(arm: &ArmModel, wrist: Point3<f64>, rot: UnitQuaternion<f64>) -> Isometry3<f64> {
+    let fk0 = arm.fk(&[0.0; 7]);
+    let wrist_in_tool = fk0.tool.inverse_transform_point(&fk0.wrist);
+    Isometry3::from_parts(
+        Translation3::from(wrist.coords - rot * wrist_in_tool.coords),
+        rot,
+    )
+}
+
+#[test]
+fn moving_into_the_other_arm_raises_self_collision_and_holds() {
+    let robot = robot();
+    let rot = fixed_tool_rotation();
+    // The in-limit arm angle that puts the elbow furthest outward, so the wrists meet first.
+    let start = |arm: &ArmModel, y: f64| {
+        let tool = tool_for_wrist(arm, Point3::new(0.30, y, 1.0), rot);
+        (0..72)
+            .filter_map(|i| {
+                let phi = -std::f64::consts::PI + i as f64 * std::f64::consts::PI / 36.0;
+                let q = arm.ik(&tool, phi, &middle(arm)).ok()?;
+                arm.within_limits(&q).then(|| (q, arm.fk(&q).elbow.y.abs()))
+            })
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .expect("an in-limit solution of the constructed pose")
+            .0
+    };
+    let (qr, ql) = (start(&robot.right, -0.10), start(&robot.left, 0.10));
+    let mut env = DualArmEnv::new(Arc::clone(&robot), &EnvConfig::default(), 1, 0.5).unwrap();
+    env.start_round(task(
+        &robot,
+        qr,
+        ql,
+        middle(&robot.right),
+        middle(&robot.left),
+    ));
+    let c = final_curriculum();
+    let toward_left = [0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let mut hit = None;
+    for cycle in 0..80 {
+        let before = *env.joints(ArmSide::Right);
+        let left_before = *env.joints(ArmSide::Left);
+        let r = env.step(&[toward_left, ZERO], &c).unwrap();
+        if r.right.events.self_collision {
+            assert_eq!(
+                *env.joints(ArmSide::Right),
+                before,
+                "the colliding arm holds"
+            );
+            assert_eq!(r.right.reward, -8.0);
+            // The left arm's own (zero) move is held too: both arms have a link in the pair.
+            assert!(r.left.events.self_collision);
+            assert_eq!(*env.joints(ArmSide::Left), left_before);
+            hit = Some(cycle);
+            break;
+        }
+        assert!(!r.right.events.any(), "cycle {cycle}: {:?}", r.right.events);
+    }
+    let cycle =
+        hit.expect("a collision within 80 cycles of moving 3.3 mm per cycle toward the other arm");
+    // The arms start ≥ 0.14 m apart at the wrists and close at 1/300 m per cycle.
+    assert!(cycle >= 5, "collided after {cycle} cycles");
+}
+
+#[test]
+fn pushing_a_nearly_straight_arm_outward_raises_reach_and_holds() {
+    let robot = robot();
+    let arm = &robot.right;
+    let mut q = middle(arm);
+    q[3] = arm.limits().lower_rad[3] + 0.005; // elbow 0.005 rad inside its one-sided limit
+    let mut env = DualArmEnv::new(Arc::clone(&robot), &EnvConfig::default(), 2, 0.5).unwrap();
+    env.start_round(task(
+        &robot,
+        q,
+        middle(&robot.left),
+        middle(arm),
+        middle(&robot.left),
+    ));
+    let fk = arm.fk(&q);
+    let u = (fk.wrist - fk.shoulder).normalize();
+    let m = u.abs().max();
+    let a = [
+        (u.x / m) as f32,
+        (u.y / m) as f32,
+        (u.z / m) as f32,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    ];
+    let r = env.step(&[a, ZERO], &final_curriculum()).unwrap();
+    assert!(r.right.events.reach, "{:?}", r.right.events);
+    assert!(!r.right.events.joint_limit && !r.right.events.self_collision);
+    assert_eq!(*env.joints(ArmSide::Right), q);
+    assert_eq!(r.right.reward, -8.0);
+    assert!(!r.left.events.any());
+}
+
+/// The quaternion action that rotates the tool about joint 7's axis, and the angle it turns (rad).
+fn rotate_about_joint7(arm: &ArmModel, q: &[f64; 7], sign: f64) -> ([f32; 8], f64) {
+    let tool0 = arm.tool_at_zero();
+    let axis_in_tool = tool0.rotation.inverse() * arm.axis_at_zero(6);
+    let rot = arm.fk(q).tool.rotation;
+    let cur = if rot.w < 0.0 {
+        -rot.into_inner()
+    } else {
+        rot.into_inner()
+    };
+    let v = cur * Quaternion::from_parts(0.0, axis_in_tool * sign);
+    let comps = [v.w, v.i, v.j, v.k];
+    let m = comps.iter().fold(0.0f64, |acc, c| acc.max(c.abs()));
+    let mut a = [0.0f32; 8];
+    for i in 0..4 {
+        a[3 + i] = (comps[i] / m) as f32;
+    }
+    // Δq = v/(100 m) ⇒ a rotation of about 2/(100 m) rad.
+    (a, 2.0 / (100.0 * m))
+}
+
+/// A seeded configuration where the joint-7 rotation action turns the tool by more than `min_rad`.
+fn config_with_fast_joint7(arm: &ArmModel, min_rad: f64, seed: u64) -> [f64; 7] {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    loop {
+        let q = sample_joints(arm, 0.6, &mut rng);
+        if rotate_about_joint7(arm, &q, 1.0).1 > min_rad {
+            return q;
+        }
+    }
+}
+
+#[test]
+fn a_fast_wrist_rotation_is_clamped_to_the_speed_limit() {
+    let robot = robot();
+    let arm = &robot.right;
+    let config = EnvConfig::default();
+    let max_step = config.max_joint_step_rad();
+    let q = config_with_fast_joint7(arm, 1.3 * max_step, 7);
+    let (a, _) = rotate_about_joint7(arm, &q, 1.0);
+    let mut env = DualArmEnv::new(Arc::clone(&robot), &config, 3, 0.5).unwrap();
+    env.start_round(task(
+        &robot,
+        q,
+        middle(&robot.left),
+        middle(arm),
+        middle(&robot.left),
+    ));
+    let r = env.step(&[a, ZERO], &final_curriculum()).unwrap();
+    assert!(r.right.events.singularity, "{:?}", r.right.events);
+    assert!(!r.right.events.reach && !r.right.events.joint_limit);
+    let after = env.joints(ArmSide::Right);
+    let steps: Vec<f64> = (0..7).map(|i| after[i] - q[i]).collect();
+    let largest = steps.iter().fold(0.0f64, |m, s| m.max(s.abs()));
+    assert!(
+        (largest - max_step).abs() < 1e-12,
+        "largest joint step {largest} vs limit {max_step}"
+    );
+    assert!(
+        (steps[6] - max_step).abs() < 1e-12,
+        "joint 7 turned by the clamp: {steps:?}"
+    );
+    assert_eq!(r.right.reward, -8.0);
+}
+
+#[test]
+fn turning_joint_7_past_its_limit_raises_joint_limit_and_holds() {
+    let robot = robot();
+    let arm = &robot.right;
+    let mut q = config_with_fast_joint7(arm, 0.03, 11);
+    q[6] = arm.limits().upper_rad[6] - 0.01;
+    let (a, turn) = rotate_about_joint7(arm, &q, 1.0);
+    assert!(turn > 0.01);
+    let mut env = DualArmEnv::new(Arc::clone(&robot), &EnvConfig::default(), 4, 0.5).unwrap();
+    env.start_round(task(
+        &robot,
+        q,
+        middle(&robot.left),
+        middle(arm),
+        middle(&robot.left),
+    ));
+    let r = env.step(&[a, ZERO], &final_curriculum()).unwrap();
+    assert!(r.right.events.joint_limit, "{:?}", r.right.events);
+    assert!(!r.right.events.reach);
+    assert_eq!(*env.joints(ArmSide::Right), q);
+    assert_eq!(r.right.reward, -8.0);
+}
+
+#[test]
+fn a_reached_arm_waits_for_the_other_and_the_round_ends_when_both_reach() {
+    let robot = robot();
+    let (mr, ml) = (middle(&robot.right), middle(&robot.left));
+    let mut far_l = ml;
+    far_l[0] += 0.3;
+    let mut env = DualArmEnv::new(Arc::clone(&robot), &EnvConfig::default(), 5, 0.5).unwrap();
+    // Right starts at its target, left 0.3 rad of joint 1 away from its.
+    env.start_round(task(&robot, mr, ml, mr, far_l));
+    let c = final_curriculum();
+    let r = env.step(&[ZERO, ZERO], &c).unwrap();
+    assert!(r.right.terminated && r.right.active && !r.right.truncated);
+    assert!(!r.left.terminated && !r.round_ended);
+    let held = *env.joints(ArmSide::Right);
+    let push = [1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+    let r = env.step(&[push, ZERO], &c).unwrap();
+    assert!(
+        !r.right.active && !r.right.terminated,
+        "the reached arm no longer acts"
+    );
+    assert_eq!(*env.joints(ArmSide::Right), held);
+    assert!(r.left.active && !r.round_ended);
+
+    // Now both start at their targets: one cycle ends the round as a success.
+    env.start_round(task(&robot, mr, ml, mr, ml));
+    let r = env.step(&[ZERO, ZERO], &c).unwrap();
+    assert!(r.right.terminated && r.left.terminated && r.round_ended && r.round_succeeded);
+    assert!(
+        env.step(&[ZERO, ZERO], &c).is_err(),
+        "stepping a finished round is an error"
+    );
+}
+
+#[test]
+fn a_round_longer_than_max_steps_is_truncated_not_terminated() {
+    let robot = robot();
+    let config = EnvConfig {
+        max_steps: 5,
+        ..EnvConfig::default()
+    };
+    let (mr, ml) = (middle(&robot.right), middle(&robot.left));
+    let mut far_r = mr;
+    far_r[1] += 0.4;
+    let mut far_l = ml;
+    far_l[1] += 0.4;
+    let mut env = DualArmEnv::new(Arc::clone(&robot), &config, 6, 0.5).unwrap();
+    env.start_round(task(&robot, mr, ml, far_r, far_l));
+    let c = final_curriculum();
+    let mut last: Option<StepResult> = None;
+    for _ in 0..5 {
+        let r = env.step(&[ZERO, ZERO], &c).unwrap();
+        assert!(last.is_none_or(|l| !l.round_ended));
+        last = Some(r);
+    }
+    let r = last.unwrap();
+    assert!(r.round_ended && !r.round_succeeded);
+    assert!(r.right.truncated && r.left.truncated);
+    assert!(!r.right.terminated && !r.left.terminated);
+    // Not moving: R_pos + R_ang = R_pos/2 (cos θ_v = 0), plus R_quat and −1.
+    assert!(!r.right.events.any());
+    let expected = -r.right.pos_error_m / 2.0 + r.right.dense.r_quat - 1.0;
+    assert!((f64::from(r.right.reward) - expected).abs() < 1e-5);
+}
+
+#[test]
+fn observations_are_finite_and_within_their_documented_bounds() {
+    let robot = robot();
+    let config = EnvConfig {
+        max_steps: 200,
+        ..EnvConfig::default()
+    };
+    let spec = ObservationSpec::new(config.observation);
+    let mut venv = VecEnv::new(Arc::clone(&robot), &config, 42).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    let mut checked = 0usize;
+    let mut actions = vec![[[0.0f32; 8]; 2]; venv.len()];
+    let tolerance = 1e-5;
+    while checked < 10_000 {
+        for pair in actions.iter_mut() {
+            for a in pair.iter_mut() {
+                for v in a.iter_mut() {
+                    *v = rng.random_range(-1.0..=1.0);
+                }
+            }
+        }
+        let results = venv.step(&actions).unwrap();
+        for r in results.iter().flatten() {
+            for step in [&r.right, &r.left] {
+                let obs = &step.observation[..spec.dim()];
+                for (v, slot) in obs.iter().zip(&spec.slots) {
+                    assert!(v.is_finite(), "{} = {v}", slot.name);
+                    assert!(
+                        *v >= slot.min - tolerance && *v <= slot.max + tolerance,
+                        "{} = {v} outside [{}, {}]",
+                        slot.name,
+                        slot.min,
+                        slot.max
+                    );
+                }
+                assert!(step.reward.is_finite());
+            }
+            checked += 1;
+        }
+    }
+}
+
+fn trajectory(threads: usize) -> Vec<(Vec<f32>, f32, f32)> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let robot = robot();
+        let config = EnvConfig {
+            max_steps: 60,
+            ..EnvConfig::default()
+        };
+        let mut venv = VecEnv::new(robot, &config, 1234).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut out = Vec::new();
+        for _ in 0..300 {
+            let actions: Vec<[[f32; 8]; 2]> = (0..venv.len())
+                .map(|_| {
+                    [
+                        [0; 8].map(|_: i32| rng.random_range(-1.0f32..=1.0)),
+                        [0; 8].map(|_: i32| rng.random_range(-1.0f32..=1.0)),
+                    ]
+                })
+                .collect();
+            for r in venv.step(&actions).unwrap().iter().flatten() {
+                out.push((r.right.observation.to_vec(), r.right.reward, r.left.reward));
+            }
+        }
+        out.push((vec![venv.curriculum().range as f32], 0.0, 0.0));
+        out
+    })
+}
+
+#[test]
+fn same_seed_gives_identical_trajectories_with_one_and_two_threads() {
+    let one = trajectory(1);
+    let two = trajectory(2);
+    assert_eq!(one.len(), two.len());
+    assert!(one.len() > 1000, "{} steps recorded", one.len());
+    assert!(one == two, "trajectories differ between 1 and 2 threads");
+}
+
+fn rapier_checked_pair_is_free(
+    world: &mut RobotWorld,
+    robot: &DualArmRobot,
+    qr: &[f64; 7],
+    ql: &[f64; 7],
+    limits: &[f64; 15],
+) -> bool {
+    world.set_joints(qr, ql);
+    let radius = |side: usize, role: usize| {
+        let arm = if side == 0 { &robot.right } else { &robot.left };
+        let fk = arm.fk(&[0.0; 7]);
+        [fk.shoulder_link, fk.upper_arm, fk.forearm, fk.end_link][role].radius_m
+    };
+    // Surface distance + radii = core-segment distance, compared against Table 4 (C_indx order).
+    for arm in 0..2 {
+        let other = 1 - arm;
+        for (row, role) in [1usize, 2, 3].into_iter().enumerate() {
+            let r_self = radius(arm, role);
+            let body =
+                world.collider_distance_m(Some((arm, role)), None) + r_self + robot.body.radius_m;
+            let shoulder = world.collider_distance_m(Some((arm, role)), Some((other, 0)))
+                + r_self
+                + radius(other, 0);
+            if body < limits[5 * row] || shoulder < limits[5 * row + 1] {
+                return false;
+            }
+            for (col, other_role) in [1usize, 2, 3].into_iter().enumerate() {
+                let d = world.collider_distance_m(Some((arm, role)), Some((other, other_role)))
+                    + r_self
+                    + radius(other, other_role);
+                if d < limits[5 * row + 2 + col] {
+                    return false;
+                }
+            }
+        }
+    }
+    true
+}
+
+#[test]
+fn sampled_tasks_never_start_or_end_in_collision_and_respect_their_scenario() {
+    let robot = robot();
+    let config = EnvConfig::default();
+    let limits = config.collision_limits.as_array();
+    let mut world = RobotWorld::new(&robot, &config.dynamics, config.cycle_s).unwrap();
+    let rot = fixed_tool_rotation();
+    for (scenario, count) in [
+        (Scenario::Random, 10_000),
+        (Scenario::CollisionProne, 2_000),
+        (Scenario::FixedOrientation, 2_000),
+    ] {
+        let sampler = TaskSampler {
+            scenario,
+            limits_m: limits,
+            collision_prone_half_width_m: 0.20,
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(77);
+        for _ in 0..count {
+            let t = sampler.sample(&robot, 1.0, &mut rng).unwrap();
+            for (qr, ql) in [
+                (t.right.start_joints, t.left.start_joints),
+                (t.right.target_joints, t.left.target_joints),
+            ] {
+                assert!(
+                    rapier_checked_pair_is_free(&mut world, &robot, &qr, &ql, &limits),
+                    "{scenario:?}: {qr:?} {ql:?}"
+                );
+                for (arm, q) in [(&robot.right, qr), (&robot.left, ql)] {
+                    assert!(arm.within_limits(&q));
+                    let tool = arm.fk(&q).tool;
+                    match scenario {
+                        Scenario::CollisionProne => {
+                            assert!(tool.translation.vector.y.abs() <= 0.20)
+                        }
+                        Scenario::FixedOrientation => assert!(tool.rotation.angle_to(&rot) < 1e-9),
+                        Scenario::Random => {}
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn eq_25_draws_stay_within_the_scaled_range() {
+    let robot = robot();
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    for s in [0.5, 0.73, 0.95] {
+        for _ in 0..2000 {
+            let q = sample_joints(&robot.left, s, &mut rng);
+            let lim = robot.left.limits();
+            for i in 0..7 {
+                let g = lim.upper_rad[i] - lim.lower_rad[i];
+                let mu = 0.5 * (lim.upper_rad[i] + lim.lower_rad[i]);
+                assert!((q[i] - mu).abs() <= 0.5 * s * g + 1e-12);
+            }
+        }
+    }
+}
+
+/// The rapier world holds the same capsules as our FK (to 1e-12 m), and rapier/parry's
+/// capsule–capsule distance agrees with our closed-form segment distance minus the radii; parry
+/// runs GJK for capsule pairs to its own tolerance (seen: up to 1.1e-5 m), hence 1e-4 m there.
+#[test]
+fn rapier_colliders_agree_with_the_segment_distances() {
+    let robot = robot();
+    let config = EnvConfig::default();
+    let mut world = RobotWorld::new(&robot, &config.dynamics, config.cycle_s).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    for _ in 0..500 {
+        let qr = sample_joints(&robot.right, 1.0, &mut rng);
+        let ql = sample_joints(&robot.left, 1.0, &mut rng);
+        world.set_joints(&qr, &ql);
+        let (fr, fl) = (robot.right.fk(&qr), robot.left.fk(&ql));
+        let d = PairDistances::compute(&robot.body, &arm_capsules(&fr), &arm_capsules(&fl));
+        let caps_r = [fr.upper_arm, fr.forearm, fr.end_link];
+        let caps_l = [fl.upper_arm, fl.forearm, fl.end_link];
+        for (arm, fk) in [(0, &fr), (1, &fl)] {
+            let ours = [fk.shoulder_link, fk.upper_arm, fk.forearm, fk.end_link];
+            for (role, c) in ours.iter().enumerate() {
+                let r = world
+                    .collider_capsule(Some((arm, role)))
+                    .expect("a capsule collider");
+                // The segment may be stored either way round.
+                let same = (r.a - c.a).norm().max((r.b - c.b).norm());
+                let swapped = (r.a - c.b).norm().max((r.b - c.a).norm());
+                assert!(
+                    same.min(swapped) < 1e-12,
+                    "arm {arm} role {role}: {r:?} vs {c:?}"
+                );
+                assert_eq!(r.radius_m, c.radius_m);
+            }
+        }
+        for i in 0..3 {
+            let rapier_body = world.collider_distance_m(Some((0, i + 1)), None);
+            let ours = (d.right_static_m[i][0] - caps_r[i].radius_m - robot.body.radius_m).max(0.0);
+            assert!(
+                (rapier_body - ours).abs() < 1e-4,
+                "body: rapier {rapier_body} ours {ours}"
+            );
+            for j in 0..3 {
+                let rapier = world.collider_distance_m(Some((0, i + 1)), Some((1, j + 1)));
+                let ours = (d.arm_arm_m[i][j] - caps_r[i].radius_m - caps_l[j].radius_m).max(0.0);
+                assert!(
+                    (rapier - ours).abs() < 1e-4,
+                    "pair {i},{j}: rapier {rapier} ours {ours}"
+                );
+                assert!(
+                    (segment_distance_m(&caps_r[i], &caps_l[j]) - d.arm_arm_m[i][j]).abs() < 1e-15
+                );
+            }
+        }
+    }
+}
