@@ -1,2 +1,4 @@
 //! `dual-arm-sac`: the SAC-v1 learner (Burn), trainer, evaluation and deployment export for the
 //! dual-arm planner whose environment lives in `dual-arm-env`.
+
+pub mod sac;

@@ -1,0 +1,418 @@
+//! One arm's SAC-v1 agent: networks, optimisers, α, counters, replay, acting and the update.
+
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::prelude::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::config::{AlphaMode, ConfigError, SacConfig};
+use super::inference::PolicyInference;
+use super::losses::{BatchTensors, LossNetworks, alpha_loss_and_grad, sac_v1_losses};
+use super::networks::{LayerWeights, Mlp, PolicyNetwork, SoftQNetwork, ValueNetwork};
+use super::noise::fill_standard_normal;
+use super::replay::{ReplayBatch, ReplayError, ReplaySet};
+use super::scalar_adam::ScalarAdam;
+
+/// What one gradient step measured (losses before the step).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct UpdateStats {
+    /// J_V, eq. (1).
+    pub v_loss: f32,
+    /// J_Q of Q1, eq. (3).
+    pub q1_loss: f32,
+    /// J_Q of Q2.
+    pub q2_loss: f32,
+    /// J_π, eq. (6).
+    pub policy_loss: f32,
+    /// J(α) (0 when α is fixed).
+    pub alpha_loss: f32,
+    /// α used in this step's losses.
+    pub alpha: f32,
+    /// Batch mean of min(Q1, Q2)(s, ã).
+    pub mean_q: f32,
+    /// Batch estimate of the policy entropy, −mean log π(ã|s).
+    pub entropy: f32,
+    /// Replay buffer the batch came from.
+    pub buffer_index: usize,
+    /// Gradient steps done, this one included.
+    pub updates: u64,
+}
+
+/// A failed gradient step; the agent is left as it was before the step.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum AgentError {
+    /// No transition to sample.
+    #[error(transparent)]
+    Replay(#[from] ReplayError),
+    /// A loss came out NaN or infinite; nothing was stepped.
+    #[error("SAC update {update}: {quantity} is not finite ({value})")]
+    NonFinite {
+        /// Which loss.
+        quantity: &'static str,
+        /// Its value.
+        value: f32,
+        /// The update number it happened at.
+        update: u64,
+    },
+    /// Invalid configuration.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+}
+
+/// Host weights of all five networks, input layer first (Burn layout `[in, out]`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AgentWeights {
+    /// π.
+    pub policy: Vec<LayerWeights>,
+    /// Q1.
+    pub q1: Vec<LayerWeights>,
+    /// Q2.
+    pub q2: Vec<LayerWeights>,
+    /// V.
+    pub v: Vec<LayerWeights>,
+    /// V̄.
+    pub v_target: Vec<LayerWeights>,
+}
+
+/// The trained networks, on the autodiff device.
+#[derive(Debug, Clone)]
+pub struct TrainedNetworks {
+    /// π_φ.
+    pub policy: PolicyNetwork,
+    /// Q_ϑ1.
+    pub q1: SoftQNetwork,
+    /// Q_ϑ2.
+    pub q2: SoftQNetwork,
+    /// V_ψ.
+    pub v: ValueNetwork,
+}
+
+/// One Adam per trained network.
+#[derive(Clone)]
+pub struct Optimizers {
+    /// Adam of π.
+    pub policy: ModuleOptimizer,
+    /// Adam of Q1.
+    pub q1: ModuleOptimizer,
+    /// Adam of Q2.
+    pub q2: ModuleOptimizer,
+    /// Adam of V.
+    pub v: ModuleOptimizer,
+}
+
+impl Optimizers {
+    pub(crate) fn new(config: &SacConfig) -> Self {
+        let adam = || AdamConfig::new().with_epsilon(config.adam_epsilon).init();
+        Self {
+            policy: adam(),
+            q1: adam(),
+            q2: adam(),
+            v: adam(),
+        }
+    }
+}
+
+/// One arm's SAC-v1 learner.
+pub struct Agent {
+    pub(crate) config: SacConfig,
+    pub(crate) device: Device,
+    /// `None` only while `update` has moved the networks into the optimisers.
+    pub(crate) nets: Option<TrainedNetworks>,
+    pub(crate) v_target: ValueNetwork,
+    pub(crate) acting: PolicyInference,
+    pub(crate) optimizers: Optimizers,
+    pub(crate) log_alpha: f32,
+    pub(crate) alpha_adam: ScalarAdam,
+    pub(crate) updates: u64,
+    pub(crate) replay: ReplaySet,
+    batch: ReplayBatch,
+    eps: Vec<f32>,
+}
+
+impl Agent {
+    /// Fresh agent: weights from `seed` (PyTorch's default init, drawn on the host), V̄ = V,
+    /// empty replay.
+    pub fn new(config: SacConfig, seed: u64) -> Result<Self, ConfigError> {
+        config.validate()?;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let plain = config.backend.device();
+        let init = |mlp: crate::sac::networks::MlpConfig, rng: &mut ChaCha8Rng| {
+            mlp.init(&plain, rng).to_weights()
+        };
+        let policy = init(PolicyNetwork::mlp_config(&config), &mut rng);
+        let q1 = init(SoftQNetwork::mlp_config(&config), &mut rng);
+        let q2 = init(SoftQNetwork::mlp_config(&config), &mut rng);
+        let v = init(ValueNetwork::mlp_config(&config), &mut rng);
+        let weights = AgentWeights {
+            v_target: v.clone(),
+            policy,
+            q1,
+            q2,
+            v,
+        };
+        Self::from_weights(config, &weights)
+    }
+
+    /// Agent with the given weights (e.g. a reference fixture), fresh optimisers, α = `alpha.initial`.
+    pub fn from_weights(config: SacConfig, weights: &AgentWeights) -> Result<Self, ConfigError> {
+        config.validate()?;
+        let plain = config.backend.device();
+        let device = plain.clone().autodiff();
+        let slope = config.leaky_relu_slope;
+        let nets = TrainedNetworks {
+            policy: PolicyNetwork::new(Mlp::from_weights(&weights.policy, slope, &device), &config),
+            q1: SoftQNetwork {
+                mlp: Mlp::from_weights(&weights.q1, slope, &device),
+            },
+            q2: SoftQNetwork {
+                mlp: Mlp::from_weights(&weights.q2, slope, &device),
+            },
+            v: ValueNetwork {
+                mlp: Mlp::from_weights(&weights.v, slope, &device),
+            },
+        };
+        let v_target = ValueNetwork {
+            mlp: Mlp::from_weights(&weights.v_target, slope, &plain),
+        };
+        let acting = PolicyInference::new(&nets.policy, plain);
+        Ok(Self {
+            optimizers: Optimizers::new(&config),
+            log_alpha: config.alpha.initial.ln(),
+            alpha_adam: ScalarAdam::new(config.adam_epsilon as f64),
+            updates: 0,
+            replay: ReplaySet::new(
+                config.obs_dim,
+                config.action_dim,
+                config.n_buffers,
+                config.capacity_per_buffer(),
+            ),
+            batch: ReplayBatch::default(),
+            eps: Vec::new(),
+            acting,
+            v_target,
+            nets: Some(nets),
+            device,
+            config,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SacConfig {
+        &self.config
+    }
+
+    /// The trained networks (autodiff device).
+    pub fn networks(&self) -> &TrainedNetworks {
+        self.nets
+            .as_ref()
+            .expect("networks are present outside update")
+    }
+
+    /// V̄ (plain device).
+    pub fn target_value(&self) -> &ValueNetwork {
+        &self.v_target
+    }
+
+    /// The four optimisers.
+    pub fn optimizers(&self) -> &Optimizers {
+        &self.optimizers
+    }
+
+    /// Host copy of all weights.
+    pub fn weights(&self) -> AgentWeights {
+        let n = self.networks();
+        AgentWeights {
+            policy: n.policy.mlp.to_weights(),
+            q1: n.q1.mlp.to_weights(),
+            q2: n.q2.mlp.to_weights(),
+            v: n.v.mlp.to_weights(),
+            v_target: self.v_target.mlp.to_weights(),
+        }
+    }
+
+    /// Current entropy temperature α.
+    pub fn alpha(&self) -> f32 {
+        self.log_alpha.exp()
+    }
+
+    /// Gradient steps done.
+    pub fn updates(&self) -> u64 {
+        self.updates
+    }
+
+    /// This agent's replay buffers.
+    pub fn replay(&self) -> &ReplaySet {
+        &self.replay
+    }
+
+    /// Mutable replay, for pushing transitions.
+    pub fn replay_mut(&mut self) -> &mut ReplaySet {
+        &mut self.replay
+    }
+
+    /// The policy on the plain device (no autodiff), for acting and export.
+    pub fn policy_inference(&self) -> &PolicyInference {
+        &self.acting
+    }
+
+    /// Action for one observation: tanh(mean) when `deterministic`, else tanh(mean + σ·ε) with ε
+    /// from `rng`. Batch 1, no autodiff.
+    pub fn act(&self, obs: &[f32], deterministic: bool, rng: &mut impl Rng) -> Vec<f32> {
+        let mut action = vec![0.0; self.config.action_dim];
+        self.acting
+            .act_into(obs, 1, deterministic, rng, &mut action);
+        action
+    }
+
+    /// Actions for `obs.len() / obs_dim` observations (row-major) into `actions`.
+    pub fn act_batch_into(
+        &self,
+        obs: &[f32],
+        deterministic: bool,
+        rng: &mut impl Rng,
+        actions: &mut [f32],
+    ) {
+        let n = obs.len() / self.config.obs_dim;
+        self.acting.act_into(obs, n, deterministic, rng, actions);
+    }
+
+    /// One gradient step on a batch drawn (with `rng`) from the next replay buffer in turn, with
+    /// noise ε from `rng`.
+    pub fn update(&mut self, rng: &mut impl Rng) -> Result<UpdateStats, AgentError> {
+        let mut batch = std::mem::take(&mut self.batch);
+        let mut eps = std::mem::take(&mut self.eps);
+        let result = self
+            .replay
+            .sample_into(rng, self.config.batch_size, &mut batch)
+            .map_err(AgentError::from)
+            .and_then(|buffer_index| {
+                eps.resize(batch.len * self.config.action_dim, 0.0);
+                fill_standard_normal(rng, &mut eps);
+                self.update_on(&batch, &eps, buffer_index)
+            });
+        self.batch = batch;
+        self.eps = eps;
+        result
+    }
+
+    /// One gradient step on a given batch and noise `eps` (`[batch.len, action_dim]`), in the
+    /// paper's order: losses V, Q1/Q2, π (all at the current parameters), the four Adam steps,
+    /// α, then V̄ ← τV + (1 − τ)V̄.
+    pub fn update_on(
+        &mut self,
+        batch: &ReplayBatch,
+        eps: &[f32],
+        buffer_index: usize,
+    ) -> Result<UpdateStats, AgentError> {
+        let cfg = &self.config;
+        let plain = cfg.backend.device();
+        let tensors = BatchTensors::from_batch(batch, cfg.obs_dim, cfg.action_dim, &plain);
+        let eps = Tensor::<2>::from_data(
+            TensorData::new(eps.to_vec(), [batch.len, cfg.action_dim]),
+            &plain,
+        );
+        let alpha = self.alpha();
+        let nets = self
+            .nets
+            .as_ref()
+            .expect("networks are present outside update");
+        let losses = sac_v1_losses(
+            LossNetworks {
+                policy: &nets.policy,
+                q1: &nets.q1,
+                q2: &nets.q2,
+                v: &nets.v,
+                v_target: &self.v_target,
+            },
+            &tensors,
+            eps,
+            alpha,
+            cfg.gamma,
+        );
+        // One read-back of every reported scalar; checked before anything is stepped.
+        let scalars = Tensor::cat(
+            vec![
+                losses.v_loss.clone().detach().inner(),
+                losses.q1_loss.clone().detach().inner(),
+                losses.q2_loss.clone().detach().inner(),
+                losses.policy_loss.clone().detach().inner(),
+                losses.log_prob.clone().inner().mean(),
+                losses.min_q_new.clone().inner().mean(),
+            ],
+            0,
+        )
+        .into_data()
+        .try_to_vec::<f32>()
+        .expect("losses are f32");
+        let [v_loss, q1_loss, q2_loss, policy_loss, mean_log_prob, mean_q] = scalars[..] else {
+            unreachable!("six scalars were concatenated")
+        };
+        let next_update = self.updates + 1;
+        for (quantity, value) in [
+            ("v_loss", v_loss),
+            ("q1_loss", q1_loss),
+            ("q2_loss", q2_loss),
+            ("policy_loss", policy_loss),
+        ] {
+            if !value.is_finite() {
+                return Err(AgentError::NonFinite {
+                    quantity,
+                    value,
+                    update: next_update,
+                });
+            }
+        }
+
+        let mut grads = losses.total().backward();
+        let TrainedNetworks { policy, q1, q2, v } = self.nets.take().expect("present");
+        let grads_policy = GradientsParams::from_module(&mut grads, &policy);
+        let grads_q1 = GradientsParams::from_module(&mut grads, &q1);
+        let grads_q2 = GradientsParams::from_module(&mut grads, &q2);
+        let grads_v = GradientsParams::from_module(&mut grads, &v);
+        let opt = &mut self.optimizers;
+        let nets = TrainedNetworks {
+            policy: opt.policy.step(cfg.lr_policy, policy, grads_policy),
+            q1: opt.q1.step(cfg.lr_q, q1, grads_q1),
+            q2: opt.q2.step(cfg.lr_q, q2, grads_q2),
+            v: opt.v.step(cfg.lr_v, v, grads_v),
+        };
+
+        let alpha_loss = match cfg.alpha.mode {
+            AlphaMode::Fixed => 0.0,
+            AlphaMode::Tuned => {
+                let (loss, grad) =
+                    alpha_loss_and_grad(self.log_alpha, mean_log_prob, cfg.alpha.target_entropy);
+                self.log_alpha = self.alpha_adam.step(self.log_alpha, grad, cfg.alpha.lr);
+                loss
+            }
+        };
+
+        self.v_target = ValueNetwork {
+            mlp: self
+                .v_target
+                .mlp
+                .clone()
+                .polyak_toward(&nets.v.mlp, cfg.tau),
+        };
+        self.acting = PolicyInference::new(&nets.policy, plain);
+        self.nets = Some(nets);
+        self.updates = next_update;
+        Ok(UpdateStats {
+            v_loss,
+            q1_loss,
+            q2_loss,
+            policy_loss,
+            alpha_loss,
+            alpha,
+            mean_q,
+            entropy: -mean_log_prob,
+            buffer_index,
+            updates: self.updates,
+        })
+    }
+
+    /// Device the trained networks live on (autodiff).
+    pub fn device(&self) -> &Device {
+        &self.device
+    }
+}
