@@ -128,19 +128,29 @@ impl ArmModel {
 
         let u = shoulder_to_wrist / distance_m;
         let mut best: Option<([f64; 7], f64)> = None;
+        let mut error = None;
         for (root, out) in roots.into_iter().zip(outside) {
             // Both roots compete only when both lie within the elbow's limits.
             if out > best_outside {
                 continue;
             }
-            let q = self.solve_with_elbow(&motion, &u, distance_m, root, arm_angle_rad, near)?;
-            let cost = squared_distance(&q, near);
-            if best.is_none_or(|(_, c)| cost < c) {
-                best = Some((q, cost));
+            match self.solve_with_elbow(&motion, &u, distance_m, root, arm_angle_rad, near) {
+                Ok(q) => {
+                    let cost = squared_distance(&q, near);
+                    if best.as_ref().is_none_or(|(_, c)| cost < *c) {
+                        best = Some((q, cost));
+                    }
+                }
+                // The other elbow root may still work (non-orthogonal axes).
+                Err(e) => error = Some(e),
             }
         }
-        // At least one root has the smallest distance outside the limits.
-        Ok(best.map_or([0.0; 7], |(q, _)| q))
+        match (best, error) {
+            (Some((q, _)), _) => Ok(q),
+            (None, Some(e)) => Err(e),
+            // Unreachable: one root always has the smallest distance outside the limits.
+            (None, None) => Err(IkError::OrientationUnreachable { group: "elbow" }),
+        }
     }
 
     /// The arm angle φ of a configuration (rad, in (−π, π]).

@@ -4,7 +4,8 @@
 use nalgebra::{Matrix3, Vector3};
 
 /// Below this length a projection ⟂ an axis counts as zero: the angle about it is free.
-const FREE_TOLERANCE: f64 = 1e-9;
+// Small enough that treating a near-degenerate spot as degenerate moves the pose by < 1e-12.
+const FREE_TOLERANCE: f64 = 1e-12;
 /// Slack on γ² < 0 before PK2 reports "no solution" (rounding on reachable inputs).
 const GAMMA_SQ_TOLERANCE: f64 = 1e-12;
 
@@ -107,7 +108,8 @@ pub(crate) fn decompose_spherical(
         count: 0,
         degenerate: false,
     };
-    if (v - wa * wa.dot(&v)).norm() < FREE_TOLERANCE {
+    let v_perp_a = v - wa * wa.dot(&v);
+    if v_perp_a.norm() < FREE_TOLERANCE {
         let a = Angle::from_rad(near_a);
         let z = rotate(wa, a.inverse(), &v);
         let b = rotation_taking(wb, u, &z).unwrap_or(Angle::from_rad(0.0));
@@ -122,8 +124,9 @@ pub(crate) fn decompose_spherical(
     let alpha = (wa_v - c * wb_u) / (1.0 - c * c);
     let beta = (wb_u - c * wa_v) / (1.0 - c * c);
     let cross = wa.cross(wb);
-    let gamma_sq =
-        (1.0 - alpha * alpha - beta * beta - 2.0 * alpha * beta * c) / cross.norm_squared();
+    // |z ⟂ wa| = |v ⟂ wa| gives γ² = |v⊥|²/(1 − c²) − β², which keeps full precision near the
+    // degenerate spot, where the textbook (1 − α² − β² − 2αβc)/|wa × wb|² cancels to zero.
+    let gamma_sq = v_perp_a.norm_squared() / (1.0 - c * c) - beta * beta;
     if gamma_sq.is_nan() || gamma_sq < -GAMMA_SQ_TOLERANCE {
         return Err(OrientationOutOfReach);
     }

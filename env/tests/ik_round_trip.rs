@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use dual_arm_env::{ArmModel, ArmSide, DualArmRobot};
+use dual_arm_env::{ArmModel, ArmSide, DualArmRobot, IkError};
 use nalgebra::Isometry3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -10,9 +10,13 @@ use rand_chacha::ChaCha8Rng;
 const CONFIGURATIONS: usize = 10_000;
 const TOLERANCE: f64 = 1e-9;
 
-fn robot() -> DualArmRobot {
-    DualArmRobot::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/dual_arm.toml"))
-        .expect("shipped robot loads")
+fn robot_at(role_map: &str) -> DualArmRobot {
+    DualArmRobot::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("..")
+            .join(role_map),
+    )
+    .expect("robot loads")
 }
 
 fn random_in_limits(arm: &ArmModel, rng: &mut ChaCha8Rng) -> [f64; 7] {
@@ -33,13 +37,16 @@ fn angle_difference(a: f64, b: f64) -> f64 {
     d.min(std::f64::consts::TAU - d)
 }
 
-fn round_trips(side: ArmSide, seed: u64) {
-    let robot = robot();
+/// `skewed`: the test robot's non-orthogonal shoulder/wrist axes cannot produce every rotation,
+/// so a random φ may be `OrientationUnreachable` there (never a wrong answer).
+fn round_trips(role_map: &str, side: ArmSide, seed: u64, configurations: usize, skewed: bool) {
+    let robot = robot_at(role_map);
     let arm = robot.arm(side);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (mut worst_pose, mut worst_angle, mut worst_phi, mut worst_joint) =
         (0.0f64, 0.0f64, 0.0f64, 0.0f64);
-    for _ in 0..CONFIGURATIONS {
+    let mut unreachable_orientations = 0;
+    for _ in 0..configurations {
         let q = random_in_limits(arm, &mut rng);
         let pose = arm.fk(&q).tool;
         let own_phi = arm.arm_angle(&q);
@@ -55,9 +62,14 @@ fn round_trips(side: ArmSide, seed: u64) {
         // A random φ keeps the pose and reads back.
         let phi = rng.random_range(-3.1..3.1);
         let near = random_in_limits(arm, &mut rng);
-        let solved = arm
-            .ik(&pose, phi, &near)
-            .expect("any arm angle is solvable");
+        let solved = match arm.ik(&pose, phi, &near) {
+            Ok(solved) => solved,
+            Err(IkError::OrientationUnreachable { .. }) if skewed => {
+                unreachable_orientations += 1;
+                continue;
+            }
+            Err(e) => panic!("{side} q = {q:?}, φ = {phi}: {e}"),
+        };
         let (dp, da) = pose_error(&arm.fk(&solved).tool, &pose);
         worst_pose = worst_pose.max(dp);
         worst_angle = worst_angle.max(da);
@@ -79,17 +91,42 @@ fn round_trips(side: ArmSide, seed: u64) {
         worst_joint < TOLERANCE,
         "{side}: joint error {worst_joint:e} rad"
     );
+    // The skewed robot's axes still reach most swivels; a mostly-failing solver would not pass.
+    assert!(
+        unreachable_orientations * 2 < configurations,
+        "{side}: {unreachable_orientations} of {configurations} arm angles unreachable"
+    );
     eprintln!(
-        "{side}: pose {worst_pose:.1e} m / {worst_angle:.1e} rad, φ {worst_phi:.1e}, joints {worst_joint:.1e}"
+        "{side}: pose {worst_pose:.1e} m / {worst_angle:.1e} rad, φ {worst_phi:.1e}, joints {worst_joint:.1e}, \
+         {unreachable_orientations} orientation-unreachable φ draws"
     );
 }
 
 #[test]
 fn right_arm_fk_of_ik_reproduces_pose_and_arm_angle() {
-    round_trips(ArmSide::Right, 1);
+    round_trips(
+        "models/dual_arm.toml",
+        ArmSide::Right,
+        1,
+        CONFIGURATIONS,
+        false,
+    );
 }
 
 #[test]
 fn left_arm_fk_of_ik_reproduces_pose_and_arm_angle() {
-    round_trips(ArmSide::Left, 2);
+    round_trips(
+        "models/dual_arm.toml",
+        ArmSide::Left,
+        2,
+        CONFIGURATIONS,
+        false,
+    );
+}
+
+#[test]
+fn skewed_test_robot_round_trips_on_its_own_axes() {
+    for (side, seed) in [(ArmSide::Right, 3), (ArmSide::Left, 4)] {
+        round_trips("models/test/srs_skewed.toml", side, seed, 3000, true);
+    }
 }
