@@ -6,18 +6,19 @@ use thiserror::Error;
 
 use super::ArmSide;
 
-/// Why a robot could not be loaded. Every variant names the file and the element at fault.
+/// Why a robot could not be loaded. Every variant names the file and the element at fault;
+/// wrapped errors are in `source()` (print the chain, e.g. anyhow's `{:#}`).
 #[derive(Debug, Error)]
 pub enum RobotError {
     /// A file could not be read.
-    #[error("cannot read {path}: {source}")]
+    #[error("cannot read {path}")]
     Io {
         path: PathBuf,
         #[source]
         source: std::io::Error,
     },
     /// A TOML file is malformed or has an unknown / missing / mistyped key (the message names it).
-    #[error("{path}: {source}")]
+    #[error("{path}: invalid TOML")]
     Toml {
         path: PathBuf,
         #[source]
@@ -31,7 +32,7 @@ pub enum RobotError {
         message: String,
     },
     /// The URDF is not well-formed XML / URDF.
-    #[error("{path}: cannot parse URDF: {source}")]
+    #[error("{path}: cannot parse URDF")]
     Urdf {
         path: PathBuf,
         #[source]
