@@ -209,6 +209,36 @@ impl ArmState {
     }
 }
 
+/// One arm's part of an [`EnvSnapshot`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ArmSnapshot {
+    /// Joints (rad).
+    pub joints: [f64; 7],
+    /// Tool quaternion [w, x, y, z] with its continuous sign.
+    pub quat: [f64; 4],
+    /// Target tool position (m).
+    pub target_position: [f64; 3],
+    /// Target tool quaternion [w, x, y, z].
+    pub target_quat: [f64; 4],
+    /// θ_tar (rad).
+    pub target_joints_phi0: [f64; 7],
+    /// Reached in this round.
+    pub reached: bool,
+}
+
+/// Everything needed to continue a `kinematic` environment exactly where it was (checkpoints).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EnvSnapshot {
+    /// Right, left.
+    pub arms: [ArmSnapshot; 2],
+    /// Cycles since the round started.
+    pub cycle_in_round: usize,
+    /// The round has ended and waits for a reset.
+    pub round_over: bool,
+    /// The task sampler's RNG.
+    pub rng: ChaCha8Rng,
+}
+
 /// A proposed move of one arm after the reach, joint-limit and singularity checks.
 #[derive(Clone, Copy, Debug)]
 struct Proposal {
@@ -608,6 +638,53 @@ impl DualArmEnv {
             self.spec.write(&input, &mut self.observations[i]);
         }
         c
+    }
+
+    /// The state to continue from later ([`Self::restore`]).
+    pub fn snapshot(&self) -> EnvSnapshot {
+        let arm = |s: &ArmState| ArmSnapshot {
+            joints: s.joints,
+            quat: s.quat,
+            target_position: s.target_tool.translation.vector.into(),
+            target_quat: s.target_quat,
+            target_joints_phi0: s.target_joints_phi0,
+            reached: s.reached,
+        };
+        EnvSnapshot {
+            arms: [arm(&self.arms[0]), arm(&self.arms[1])],
+            cycle_in_round: self.cycle_in_round,
+            round_over: self.round_over,
+            rng: self.rng.clone(),
+        }
+    }
+
+    /// Continues from a snapshot (in `dynamic` mode the bodies restart at rest there).
+    pub fn restore(&mut self, snapshot: &EnvSnapshot) {
+        for side in SIDES {
+            let i = index(side);
+            let a = &snapshot.arms[i];
+            let arm = self.robot.arm(side);
+            let s = &mut self.arms[i];
+            s.joints = a.joints;
+            s.fk = arm.fk(&a.joints);
+            s.quat = a.quat;
+            s.arm_angle_rad = arm.arm_angle(&a.joints);
+            let q = a.target_quat;
+            s.target_tool = Isometry3::from_parts(
+                Translation3::from(Vector3::from(a.target_position)),
+                UnitQuaternion::new_unchecked(Quaternion::new(q[0], q[1], q[2], q[3])),
+            );
+            s.target_quat = a.target_quat;
+            s.target_joints_phi0 = a.target_joints_phi0;
+            s.reached = a.reached;
+        }
+        if let Some(world) = &mut self.world {
+            world.set_joints(&snapshot.arms[0].joints, &snapshot.arms[1].joints);
+        }
+        self.cycle_in_round = snapshot.cycle_in_round;
+        self.round_over = snapshot.round_over;
+        self.rng = snapshot.rng.clone();
+        self.refresh_observations();
     }
 
     /// The scenario this environment samples.

@@ -544,3 +544,49 @@ fn rapier_colliders_agree_with_the_segment_distances() {
         }
     }
 }
+
+#[test]
+fn a_restored_snapshot_continues_exactly() {
+    let robot = robot();
+    let config = EnvConfig {
+        max_steps: 40,
+        ..EnvConfig::default()
+    };
+    let c = Curriculum::new(config.curriculum);
+    let mut rng = ChaCha8Rng::seed_from_u64(31);
+    let mut actions = Vec::new();
+    for _ in 0..300 {
+        actions.push([
+            [0; 8].map(|_: i32| rng.random_range(-1.0f32..=1.0)),
+            [0; 8].map(|_: i32| rng.random_range(-1.0f32..=1.0)),
+        ]);
+    }
+    let run = |env: &mut DualArmEnv, actions: &[[[f32; 8]; 2]]| {
+        let mut out = Vec::new();
+        for a in actions {
+            let r = env.step(a, &c).unwrap();
+            out.push((
+                r.right.observation,
+                r.left.observation,
+                r.right.reward,
+                r.left.reward,
+            ));
+            if r.round_ended {
+                env.reset(0.7).unwrap();
+            }
+        }
+        out
+    };
+    let mut original = DualArmEnv::new(Arc::clone(&robot), &config, 12, 0.5).unwrap();
+    run(&mut original, &actions[..117]);
+    let snapshot = original.snapshot();
+    let expected = run(&mut original, &actions[117..]);
+    let mut other = DualArmEnv::new(Arc::clone(&robot), &config, 999, 0.5).unwrap();
+    other.restore(&snapshot);
+    let json = serde_json::to_string(&other.snapshot()).unwrap();
+    assert_eq!(
+        serde_json::from_str::<dual_arm_env::env::EnvSnapshot>(&json).unwrap(),
+        snapshot
+    );
+    assert!(run(&mut other, &actions[117..]) == expected);
+}
