@@ -163,27 +163,37 @@ impl CollisionLimits {
     }
 }
 
-/// Gains of the joint motors in `dynamic` mode.
+/// The joint position controllers of `dynamic` mode: one PD servo per joint (rapier joint
+/// motors, force-based, solved implicitly so the gains are stable at any sub-step), with
+/// velocity feed-forward from the interpolated setpoint and model-based gravity feed-forward,
+/// as on a stiff industrial position-controlled arm.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DynamicsConfig {
-    /// Physics sub-steps per 8 ms cycle (default: 4).
+    /// Physics sub-steps per 8 ms cycle, also the servo ticks: 8 gives a 1 kHz servo rate
+    /// (default: 8).
     pub substeps: usize,
-    /// Motor stiffness (N·m/rad) (default: 2000).
+    /// Position gain (N·m/rad) (default: 5000): a 10 N·m disturbance moves a joint by 2 mrad.
     pub motor_stiffness: f64,
-    /// Motor damping (N·m·s/rad) (default: 60).
+    /// Velocity gain (N·m·s/rad) (default: 150): damping ratio ≈ 0.85 at the shoulder with the
+    /// arm stretched out (~1.6 kg·m²; critical would be 2·√(5000·1.6) ≈ 180).
     pub motor_damping: f64,
-    /// Motor torque limit (N·m) (default: 500).
+    /// Motor torque limit (N·m) (default: 200), as on a 14 kg-payload-class arm's shoulder;
+    /// holding the ~14 kg arm stretched out horizontally takes ~33 N·m.
     pub motor_max_torque: f64,
+    /// Add each link's gravity torques as feed-forward, so the PD loop only corrects tracking
+    /// errors (default: true).
+    pub gravity_compensation: bool,
 }
 
 impl Default for DynamicsConfig {
     fn default() -> Self {
         Self {
-            substeps: 4,
-            motor_stiffness: 2000.0,
-            motor_damping: 60.0,
-            motor_max_torque: 500.0,
+            substeps: 8,
+            motor_stiffness: 5000.0,
+            motor_damping: 150.0,
+            motor_max_torque: 200.0,
+            gravity_compensation: true,
         }
     }
 }

@@ -24,9 +24,13 @@ use crate::robot::{ArmModel, ArmSide, DualArmRobot};
 use crate::task::{Task, TaskError, TaskSampler, arm_capsules};
 use crate::world::{DynamicWorld, WorldError};
 
-/// In `dynamic` mode, the largest |IK target − measured joint| one cycle may leave (rad): the
-/// motors' position error when the target moves at the full singularity-clamp speed.
-pub const DYNAMIC_TRACKING_BOUND_RAD: f64 = 0.02;
+/// In `dynamic` mode, the largest |IK target − measured joint| one cycle may leave (rad), with
+/// the default `DynamicsConfig`. Measured over 1000 cycles of uniformly random actions
+/// (`tests/dynamic.rs`): max 0.0265 rad, mean 0.0075 rad. Random actions make the targets jump
+/// by up to one singularity-clamp step (π·0.008 ≈ 0.025 rad) in any direction every cycle, which
+/// asks for more acceleration than the 200 N·m motors give, so the worst error is about one such
+/// step; this bound leaves a 1.5× margin over the measurement.
+pub const DYNAMIC_TRACKING_BOUND_RAD: f64 = 0.04;
 
 /// An observation vector; the first `ObservationSpec::dim()` entries are used.
 pub type Observation = [f32; FULL_OBS_DIM];
@@ -546,6 +550,13 @@ impl DualArmEnv {
             Some(world) => {
                 let (measured_r, measured_l) =
                     world.track(&proposals[0].joints, &proposals[1].joints)?;
+                self.tracking_error_rad = proposals[0]
+                    .joints
+                    .iter()
+                    .zip(&measured_r)
+                    .chain(proposals[1].joints.iter().zip(&measured_l))
+                    .map(|(target, measured)| (target - measured).abs())
+                    .fold(0.0, f64::max);
                 let robot = Arc::clone(&self.robot);
                 self.arms[0].set_joints(&robot.right, &measured_r);
                 self.arms[1].set_joints(&robot.left, &measured_l);

@@ -3,13 +3,16 @@
 //!
 //! Used two ways: in `dynamic` mode the joint motors track the IK joint targets each 8 ms
 //! cycle, like the paper's Gazebo position controllers, and the measured joints feed the next
-//! cycle; in any mode `place` puts the bodies at given joints so that rapier/parry can be queried
-//! (the env's hot path uses parry's segment query directly on our FK capsules, which is the same
-//! geometry, much cheaper than a broad phase).
+//! cycle; in any mode `set_joints` puts the bodies at given joints so that rapier/parry can be
+//! queried (the env's hot path uses parry's segment query directly on our FK capsules, which is
+//! the same geometry, much cheaper than a broad phase).
 //!
-//! The colliders are sensors: they give mass and answer distance queries but exert no contact
+//! Every collider is a sensor: they give mass and answer distance queries but exert no contact
 //! forces, since the safety layer refuses colliding moves before they happen (as the paper's
-//! controller does) and neighbouring link capsules overlap at the joints by construction.
+//! controller does). Solid colliders made the simulation diverge within two physics steps:
+//! neighbouring link capsules overlap at the joints by construction (and the upper arms touch
+//! the torso capsule), and the resulting contact impulses inside one multibody blew the joint
+//! values up to 1e150.
 
 use nalgebra::{Isometry3, Rotation3, Unit, Vector3};
 use rapier3d_f64::prelude::*;
@@ -19,7 +22,7 @@ use crate::robot::{ArmModel, DualArmRobot};
 
 /// Standard gravity, −z (URDF is Z-up; rapier's own default is −y).
 pub const GRAVITY_M_S2: f64 = -9.81;
-/// Density of the link capsules, giving a ~9 kg arm for the default robot (kg/m³).
+/// Density of the link capsules, giving 12 kg of capsules per arm for the default robot (kg/m³).
 pub const LINK_DENSITY_KG_M3: f64 = 1000.0;
 /// Mass of a ball added at every link's joint so links without a capsule (between coincident
 /// joints) have inertia (kg).
@@ -106,6 +109,7 @@ impl RobotWorld {
         let b = &robot.body;
         let body_collider = world.colliders.insert_with_parent(
             ColliderBuilder::capsule_from_endpoints(vec(&b.a.coords), vec(&b.b.coords), b.radius_m)
+                .sensor(true)
                 .build(),
             torso,
             &mut world.bodies,
@@ -128,6 +132,9 @@ impl RobotWorld {
         if let Some((mb, _)) = w.world.multibody_joints.get(w.arms[0].joints[0]) {
             w.displacement = vec![0.0; mb.ndofs()];
         }
+        if dynamics.gravity_compensation {
+            w.compensate_gravity();
+        }
         Ok(w)
     }
 
@@ -141,11 +148,17 @@ impl RobotWorld {
         let mut frame = Isometry3::identity();
         let mut bodies = [torso; 7];
         let mut joints = Vec::with_capacity(7);
+        // `k` walks seven parallel per-joint arrays (origins, axes, limits, names, bodies).
+        #[allow(clippy::needless_range_loop)]
         for k in 0..7 {
             frame *= arm.joint_origins[k];
-            let body = world
-                .bodies
-                .insert(RigidBodyBuilder::dynamic().pose(pose(&frame)).build());
+            let body = world.bodies.insert(
+                RigidBodyBuilder::dynamic()
+                    .pose(pose(&frame))
+                    // A held arm must keep answering new motor targets.
+                    .can_sleep(false)
+                    .build(),
+            );
             // A collider, not `additional_mass_properties`: rapier 0.36 left the latter at zero
             // mass for collider-less links, which made the multibody mass matrix singular.
             let ball_volume = 4.0 / 3.0 * std::f64::consts::PI * LINK_JOINT_BALL_RADIUS_M.powi(3);
@@ -170,6 +183,8 @@ impl RobotWorld {
                     dynamics.motor_stiffness,
                     dynamics.motor_damping,
                 )
+                // Gains in N·m/rad and N·m·s/rad, not rapier's default mass-scaled ones.
+                .motor_model(JointAxis::AngX, MotorModel::ForceBased)
                 .motor_max_force(JointAxis::AngX, dynamics.motor_max_torque)
                 .build();
             let handle = world
@@ -196,6 +211,7 @@ impl RobotWorld {
                 c.radius_m,
             )
             .density(LINK_DENSITY_KG_M3)
+            .sensor(true)
             .build();
             capsules.push(
                 world
@@ -211,6 +227,21 @@ impl RobotWorld {
         })
     }
 
+    /// The controller's gravity feed-forward: a constant force −m·g at each link's centre of
+    /// mass, which is the joint torque vector Jᵀ(−m·g) summed over the links, i.e. exactly the
+    /// gravity torques of the current configuration (rapier keeps user forces between steps).
+    /// Gravity itself stays on in the world.
+    fn compensate_gravity(&mut self) {
+        for arm in &self.arms {
+            for &h in &arm.bodies {
+                let body = &mut self.world.bodies[h];
+                let mass_kg = body.mass();
+                body.reset_forces(false);
+                body.add_force(Vector::new(0.0, 0.0, -mass_kg * GRAVITY_M_S2), false);
+            }
+        }
+    }
+
     fn for_each_multibody(&mut self, mut f: impl FnMut(&mut Multibody, &mut RigidBodySet)) {
         let handle = self.arms[0].joints[0];
         if let Some((mb, _)) = self.world.multibody_joints.get_mut(handle) {
@@ -222,11 +253,11 @@ impl RobotWorld {
     pub fn joints(&self) -> Result<[[f64; 7]; 2], WorldError> {
         let mut out = [[0.0; 7]; 2];
         for (i, arm) in self.arms.iter().enumerate() {
-            for k in 0..7 {
+            for (k, handle) in arm.joints.iter().enumerate() {
                 let (mb, link_id) = self
                     .world
                     .multibody_joints
-                    .get(arm.joints[k])
+                    .get(*handle)
                     .expect("joint handle of this world");
                 let value = mb
                     .link(link_id)
@@ -291,26 +322,39 @@ impl RobotWorld {
         }
     }
 
-    /// One control cycle in `dynamic` mode: the motors track the new joint targets (with the
-    /// velocity that reaches them in one cycle as feed-forward) over `substeps` physics steps;
-    /// returns the measured joints.
+    /// One control cycle in `dynamic` mode: the servo loop runs once per physics sub-step
+    /// (`substeps` per cycle), its setpoint moving linearly from the last cycle's targets to the
+    /// new ones with their constant velocity as feed-forward (how a joint servo interpolates a
+    /// slower trajectory stream); returns the measured joints at the end of the cycle.
     pub fn track(
         &mut self,
         right: &[f64; 7],
         left: &[f64; 7],
     ) -> Result<([f64; 7], [f64; 7]), WorldError> {
         let targets = [*right, *left];
+        let start = self.targets;
         let mut velocities = [[0.0; 7]; 2];
         for i in 0..2 {
             for k in 0..7 {
-                velocities[i][k] = (targets[i][k] - self.targets[i][k]) / self.cycle_s;
+                velocities[i][k] = (targets[i][k] - start[i][k]) / self.cycle_s;
             }
         }
-        self.set_motor_targets(&targets, &velocities);
-        self.targets = targets;
-        for _ in 0..self.dynamics.substeps {
+        let substeps = self.dynamics.substeps;
+        let mut setpoints = start;
+        for s in 0..substeps {
+            // rapier's motor asks for velocity `target_vel + (target_pos − q)/dt`-like within
+            // one sub-step, so the setpoint is the one at the sub-step's start: with the
+            // feed-forward it lands on the next one (a later setpoint overshoots by v·dt).
+            let f = s as f64 / substeps as f64;
+            for i in 0..2 {
+                for k in 0..7 {
+                    setpoints[i][k] = start[i][k] + f * (targets[i][k] - start[i][k]);
+                }
+            }
+            self.set_motor_targets(&setpoints, &velocities);
             self.world.step();
         }
+        self.targets = targets;
         let measured = self.joints()?;
         Ok((measured[0], measured[1]))
     }
