@@ -75,8 +75,10 @@ fn dynamic_mode_stays_finite_and_tracks_the_ik_targets() {
 }
 
 /// One second of holding a random in-range configuration under gravity: with the gravity
-/// feed-forward the arm stays put; with the PD loop alone it sags, by about τ_g / k, which stays
-/// small (and is not zero: gravity is on).
+/// feed-forward the arm stays put; with the PD loop alone it sags by about τ_g / k, and τ_g is at
+/// most ~33 N·m (the arm stretched out horizontally: 12 kg of capsules at density 1000 plus seven
+/// 0.3 kg joint balls, moment summed by hand from the URDF), so under 1.5·33/k; and not zero:
+/// gravity is on.
 #[test]
 fn holding_a_static_target_keeps_the_arm_there_under_gravity() {
     let robot = robot();
@@ -85,7 +87,8 @@ fn holding_a_static_target_keeps_the_arm_there_under_gravity() {
     for _ in 0..3 {
         let qr = sample_joints(&robot.right, 0.9, &mut rng);
         let ql = sample_joints(&robot.left, 0.9, &mut rng);
-        for (compensated, bound) in [(true, 1e-9), (false, 0.02)] {
+        let sag_bound_rad = 1.5 * 33.0 / config.dynamics.motor_stiffness;
+        for (compensated, bound) in [(true, 1e-9), (false, sag_bound_rad)] {
             let dynamics = DynamicsConfig {
                 gravity_compensation: compensated,
                 ..config.dynamics
