@@ -2,3 +2,4 @@
 //! dual-arm planner whose environment lives in `dual-arm-env`.
 
 pub mod sac;
+pub mod train;

@@ -195,7 +195,7 @@ fn read_manifest(dir: &Path, config: &SacConfig) -> Result<Manifest, CheckpointE
 
 /// Writes all files into a fresh sibling directory, then swaps it in by rename, so `dir` always
 /// holds either the old or the new complete checkpoint.
-fn write_atomically(
+pub(crate) fn write_atomically(
     dir: &Path,
     fill: impl FnOnce(&Path) -> Result<(), CheckpointError>,
 ) -> Result<(), CheckpointError> {

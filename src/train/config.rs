@@ -1,0 +1,182 @@
+//! `TrainConfig`: a whole config file — `[robot]`, `[env]`, `[sac]`, `[train]` — parsed strictly,
+//! validated, with paths resolved relative to the file.
+
+use std::path::{Path, PathBuf};
+
+use dual_arm_env::RobotConfig;
+use dual_arm_env::config::EnvConfig;
+use dual_arm_env::observation::ObservationSpec;
+use serde::{Deserialize, Serialize};
+
+use crate::sac::SacConfig;
+
+/// The `[train]` table: the loop's schedule.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrainSection {
+    /// Run seed; every RNG (environments, exploration, weights, sampling) derives from it (default: 0).
+    pub seed: u64,
+    /// Vector steps to train for; one vector step is one 8 ms cycle of every environment
+    /// (default: 200 000).
+    pub total_steps: u64,
+    /// Vector steps of uniformly random actions before the policies act (default: 2 000).
+    pub warmup_steps: u64,
+    /// A round of gradient steps every this many vector steps (default: 8).
+    pub update_every: u64,
+    /// Gradient steps per agent in each round (default: 1).
+    pub updates_per_round: u64,
+    /// Vector steps between checkpoints (default: 20 000).
+    pub checkpoint_every: u64,
+    /// Vector steps between metric rows and progress updates (default: 1 000).
+    pub log_every: u64,
+    /// Completed rounds averaged in the "recent" success and event rates (default: 100).
+    pub recent_rounds: usize,
+}
+
+impl Default for TrainSection {
+    fn default() -> Self {
+        Self {
+            seed: 0,
+            total_steps: 200_000,
+            warmup_steps: 2_000,
+            update_every: 8,
+            updates_per_round: 1,
+            checkpoint_every: 20_000,
+            log_every: 1_000,
+            recent_rounds: 100,
+        }
+    }
+}
+
+/// A config file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainConfig {
+    /// The robot (role map path, relative to the config file as written).
+    pub robot: RobotConfig,
+    /// The environment.
+    #[serde(default)]
+    pub env: EnvConfig,
+    /// Both agents' learner settings.
+    #[serde(default)]
+    pub sac: SacConfig,
+    /// The training loop.
+    #[serde(default)]
+    pub train: TrainSection,
+}
+
+/// A config file that cannot be used; every variant names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum TrainConfigError {
+    /// The file cannot be read.
+    #[error("config {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// The TOML does not parse into a config (unknown key, wrong type, missing `[robot]`).
+    #[error("config {path}: {message}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// The parser's message, naming the key and line.
+        message: String,
+    },
+    /// A value is out of range.
+    #[error("config {path}: {message}")]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// Names the key and value.
+        message: String,
+    },
+    /// The role map the config names does not load.
+    #[error("config {path}: robot.role_map: {source}")]
+    Robot {
+        /// The config file.
+        path: PathBuf,
+        /// Why the robot does not load.
+        source: Box<dual_arm_env::RobotError>,
+    },
+}
+
+impl TrainConfig {
+    /// Reads, parses and validates a config file; `robot.role_map` comes back resolved
+    /// against the file's folder.
+    pub fn load(path: &Path) -> Result<Self, TrainConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|source| TrainConfigError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_toml_str(&text, path)
+    }
+
+    /// As [`Self::load`], from text that came from `path`.
+    pub fn from_toml_str(text: &str, path: &Path) -> Result<Self, TrainConfigError> {
+        let mut config: Self = toml::from_str(text).map_err(|e| TrainConfigError::Parse {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        if config.robot.role_map.is_relative() {
+            let dir = path.parent().unwrap_or(Path::new("."));
+            config.robot.role_map = dir.join(&config.robot.role_map);
+        }
+        // Absolute, so that the config saved with a run resolves from any directory.
+        if let Ok(abs) = std::fs::canonicalize(&config.robot.role_map) {
+            config.robot.role_map = abs;
+        }
+        config
+            .validate()
+            .map_err(|message| TrainConfigError::Invalid {
+                path: path.to_path_buf(),
+                message,
+            })?;
+        Ok(config)
+    }
+
+    /// Range and consistency checks; the message names the key and value.
+    pub fn validate(&self) -> Result<(), String> {
+        self.env.validate().map_err(|e| e.to_string())?;
+        self.sac.validate().map_err(|e| e.to_string())?;
+        let obs_dim = ObservationSpec::new(self.env.observation).dim();
+        if self.sac.obs_dim != obs_dim {
+            return Err(format!(
+                "sac.obs_dim = {}: the observation groups switched on in env.observation give {obs_dim} values",
+                self.sac.obs_dim
+            ));
+        }
+        if self.sac.n_buffers != self.env.num_envs {
+            return Err(format!(
+                "sac.n_buffers = {}: must equal env.num_envs = {} (one replay buffer per environment)",
+                self.sac.n_buffers, self.env.num_envs
+            ));
+        }
+        if self.sac.action_dim != 8 {
+            return Err(format!(
+                "sac.action_dim = {}: the environment's action has 8 values (Δp 3, Δq 4, Δφ 1)",
+                self.sac.action_dim
+            ));
+        }
+        let t = &self.train;
+        for (key, v) in [
+            ("update_every", t.update_every),
+            ("checkpoint_every", t.checkpoint_every),
+            ("log_every", t.log_every),
+        ] {
+            if v == 0 {
+                return Err(format!("train.{key} = 0: must be at least 1"));
+            }
+        }
+        if t.recent_rounds == 0 {
+            return Err("train.recent_rounds = 0: must be at least 1".to_string());
+        }
+        Ok(())
+    }
+
+    /// The config as TOML (the resolved config saved next to the weights).
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).unwrap_or_else(|e| format!("# config not serialisable: {e}\n"))
+    }
+}

@@ -1,0 +1,12 @@
+//! Training (`cargo run --release --bin train`): config files, the loop, metrics, plots and
+//! run checkpoints.
+
+pub mod checkpoint;
+pub mod config;
+pub mod metrics;
+pub mod plots;
+pub mod tensorboard;
+pub mod trainer;
+
+pub use config::{TrainConfig, TrainConfigError, TrainSection};
+pub use trainer::{NoHooks, TrainError, TrainHooks, TrainOptions, TrainSummary, train};

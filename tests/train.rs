@@ -1,0 +1,140 @@
+//! The training command's contracts: a smoke run leaves its outputs, resume equals an
+//! uninterrupted run, a NaN loss stops training with the last checkpoint intact.
+
+use std::path::{Path, PathBuf};
+
+use dual_arm_sac::sac::{Agent, DualAgents, ReplaySet};
+use dual_arm_sac::train::metrics::{IntervalRow, read_metrics};
+use dual_arm_sac::train::tensorboard::read_scalars;
+use dual_arm_sac::train::{TrainConfig, TrainError, TrainHooks, TrainOptions, checkpoint, train};
+
+fn smoke() -> TrainConfig {
+    TrainConfig::load(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("configs/smoke.toml")).expect("smoke config")
+}
+
+fn fresh_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("dual-arm-sac-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn options(dir: &Path, resume: bool) -> TrainOptions {
+    TrainOptions {
+        run_dir: dir.to_path_buf(),
+        resume,
+        progress: false,
+        stop: None,
+    }
+}
+
+#[test]
+fn smoke_config_trains_end_to_end_and_leaves_every_output() {
+    let config = smoke();
+    let dir = fresh_dir("smoke");
+    let summary = train(&config, &options(&dir, false), &mut dual_arm_sac::train::NoHooks).unwrap();
+    assert_eq!(summary.steps, config.train.total_steps);
+    let expected_updates = (config.train.total_steps - config.train.warmup_steps) / config.train.update_every;
+    assert_eq!(summary.updates, expected_updates);
+    assert!(summary.rounds > 0, "a 60-cycle round limit must end rounds in 300 steps");
+
+    let rows = read_metrics(&dir.join("metrics.csv")).unwrap();
+    assert_eq!(rows.len() as u64, config.train.total_steps / config.train.log_every);
+    assert_eq!(rows.last().unwrap().step, config.train.total_steps);
+    let after_warmup = rows.iter().find(|r| r.step > config.train.warmup_steps + config.train.log_every).unwrap();
+    assert!(after_warmup.losses[0][0] > 0.0, "V loss logged: {after_warmup:?}");
+    let rounds = std::fs::read_to_string(dir.join("rounds.csv")).unwrap();
+    assert_eq!(rounds.lines().count() as u64, summary.rounds + 1);
+
+    let scalars = read_scalars(&dir.join("events.out.tfevents.dual-arm-sac")).unwrap();
+    assert!(scalars.iter().any(|(tag, step, _)| tag == "right/v_loss" && *step == config.train.total_steps));
+    assert!(scalars.iter().any(|(tag, _, _)| tag == "rates/success"));
+
+    let png = std::fs::read(dir.join("learning_curves.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(png.len() > 10_000, "a drawn plot, not an empty canvas: {} bytes", png.len());
+
+    let (agents, state) = checkpoint::load(&dir.join("checkpoint"), &config.sac).unwrap();
+    assert_eq!(state.step, config.train.total_steps);
+    assert_eq!(agents.right.updates(), expected_updates);
+    assert_eq!(agents.right.replay().len() as u64, state.transitions[0]);
+    assert!(dir.join("config.toml").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The columns that do not depend on the wall clock.
+fn deterministic(rows: &[IntervalRow]) -> Vec<IntervalRow> {
+    rows.iter()
+        .map(|r| IntervalRow {
+            wall_s: 0.0,
+            env_steps_per_s: 0.0,
+            updates_per_s: 0.0,
+            ..r.clone()
+        })
+        .collect()
+}
+
+#[test]
+fn resuming_equals_an_uninterrupted_run() {
+    let config = smoke();
+    let whole = fresh_dir("whole");
+    train(&config, &options(&whole, false), &mut dual_arm_sac::train::NoHooks).unwrap();
+
+    let split = fresh_dir("split");
+    let mut first_half = config.clone();
+    first_half.train.total_steps = config.train.total_steps / 2;
+    train(&first_half, &options(&split, false), &mut dual_arm_sac::train::NoHooks).unwrap();
+    train(&config, &options(&split, true), &mut dual_arm_sac::train::NoHooks).unwrap();
+
+    let (a, sa) = checkpoint::load(&whole.join("checkpoint"), &config.sac).unwrap();
+    let (b, sb) = checkpoint::load(&split.join("checkpoint"), &config.sac).unwrap();
+    assert!(a.right.weights() == b.right.weights(), "right-arm weights differ");
+    assert!(a.left.weights() == b.left.weights(), "left-arm weights differ");
+    assert!(a.right.replay() == b.right.replay() && a.left.replay() == b.left.replay());
+    assert_eq!((sa.step, sa.rounds, sa.transitions), (sb.step, sb.rounds, sb.transitions));
+    assert_eq!(sa.curriculum, sb.curriculum);
+    assert_eq!(sa.envs, sb.envs);
+    let (ma, mb) = (read_metrics(&whole.join("metrics.csv")).unwrap(), read_metrics(&split.join("metrics.csv")).unwrap());
+    assert_eq!(ma.len(), mb.len());
+    assert!(deterministic(&ma) == deterministic(&mb), "metrics differ");
+    assert_eq!(
+        std::fs::read_to_string(whole.join("rounds.csv")).unwrap(),
+        std::fs::read_to_string(split.join("rounds.csv")).unwrap()
+    );
+    std::fs::remove_dir_all(&whole).unwrap();
+    std::fs::remove_dir_all(&split).unwrap();
+}
+
+/// Turns one value-network weight of the right agent into NaN at a given step.
+struct PoisonAt(u64);
+
+impl TrainHooks for PoisonAt {
+    fn before_updates(&mut self, step: u64, agents: &mut DualAgents) {
+        if step != self.0 {
+            return;
+        }
+        let config = agents.right.config().clone();
+        let mut weights = agents.right.weights();
+        weights.v[0].weight[0] = f32::NAN;
+        let replay = std::mem::replace(agents.right.replay_mut(), ReplaySet::new(1, 1, 1, 1));
+        agents.right = Agent::from_weights(config, &weights).unwrap();
+        *agents.right.replay_mut() = replay;
+    }
+}
+
+#[test]
+fn a_nan_loss_stops_training_and_keeps_the_last_checkpoint() {
+    let config = smoke();
+    let dir = fresh_dir("nan");
+    let poison_step = config.train.checkpoint_every + 2 * config.train.update_every;
+    let err = train(&config, &options(&dir, false), &mut PoisonAt(poison_step)).unwrap_err();
+    match &err {
+        TrainError::Update { step, .. } => assert_eq!(*step, poison_step),
+        other => panic!("expected an update error, got {other}"),
+    }
+    let message = err.to_string();
+    assert!(message.contains("not finite") && message.contains("checkpoint"), "{message}");
+    let (agents, state) = checkpoint::load(&dir.join("checkpoint"), &config.sac).unwrap();
+    assert_eq!(state.step, config.train.checkpoint_every, "the last good checkpoint is the one before the NaN");
+    assert!(agents.right.weights().v.iter().all(|l| l.weight.iter().all(|w| w.is_finite())));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
