@@ -99,6 +99,8 @@ pub struct StepResult {
     pub round_ended: bool,
     /// The round ended with both arms at their targets.
     pub round_succeeded: bool,
+    /// Cycles of the round so far, this one included.
+    pub cycle_in_round: usize,
 }
 
 impl StepResult {
@@ -612,6 +614,7 @@ impl DualArmEnv {
             left: arm_step(1),
             round_ended: self.round_over,
             round_succeeded: succeeded,
+            cycle_in_round: self.cycle_in_round,
         })
     }
 
