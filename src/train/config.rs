@@ -133,6 +133,13 @@ impl TrainConfig {
                 path: path.to_path_buf(),
                 message,
             })?;
+        // Fail here, naming this file and key, rather than deep inside a run.
+        dual_arm_env::DualArmRobot::load(&config.robot.role_map).map_err(|source| {
+            TrainConfigError::Robot {
+                path: path.to_path_buf(),
+                source: Box::new(source),
+            }
+        })?;
         Ok(config)
     }
 
