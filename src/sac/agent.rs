@@ -1,11 +1,12 @@
 //! One arm's SAC-v1 agent: networks, optimisers, α, counters, replay, acting and the update.
 
-use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::optim::GradientsParams;
 use burn::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::config::{AlphaMode, ConfigError, SacConfig};
+use super::fused_adam::MlpAdam;
 use super::inference::PolicyInference;
 use super::losses::{BatchTensors, LossNetworks, alpha_loss_and_grad, sac_v1_losses};
 use super::networks::{LayerWeights, Mlp, PolicyNetwork, SoftQNetwork, ValueNetwork};
@@ -88,21 +89,21 @@ pub struct TrainedNetworks {
 }
 
 /// One Adam per trained network.
-#[derive(Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Optimizers {
     /// Adam of π.
-    pub policy: ModuleOptimizer,
+    pub policy: MlpAdam,
     /// Adam of Q1.
-    pub q1: ModuleOptimizer,
+    pub q1: MlpAdam,
     /// Adam of Q2.
-    pub q2: ModuleOptimizer,
+    pub q2: MlpAdam,
     /// Adam of V.
-    pub v: ModuleOptimizer,
+    pub v: MlpAdam,
 }
 
 impl Optimizers {
     pub(crate) fn new(config: &SacConfig) -> Self {
-        let adam = || AdamConfig::new().with_epsilon(config.adam_epsilon).init();
+        let adam = || MlpAdam::new(config.adam_epsilon);
         Self {
             policy: adam(),
             q1: adam(),
@@ -364,17 +365,32 @@ impl Agent {
         }
 
         let mut grads = losses.total().backward();
+        // Release the graph's outputs so that the parameters are unshared for the in-place step.
+        drop(losses);
         let TrainedNetworks { policy, q1, q2, v } = self.nets.take().expect("present");
-        let grads_policy = GradientsParams::from_module(&mut grads, &policy);
-        let grads_q1 = GradientsParams::from_module(&mut grads, &q1);
-        let grads_q2 = GradientsParams::from_module(&mut grads, &q2);
-        let grads_v = GradientsParams::from_module(&mut grads, &v);
+        let mut grads_policy = GradientsParams::from_module(&mut grads, &policy);
+        let mut grads_q1 = GradientsParams::from_module(&mut grads, &q1);
+        let mut grads_q2 = GradientsParams::from_module(&mut grads, &q2);
+        let mut grads_v = GradientsParams::from_module(&mut grads, &v);
+        drop(grads);
         let opt = &mut self.optimizers;
+        let policy_mlp = opt
+            .policy
+            .step(cfg.lr_policy, policy.mlp, &mut grads_policy);
         let nets = TrainedNetworks {
-            policy: opt.policy.step(cfg.lr_policy, policy, grads_policy),
-            q1: opt.q1.step(cfg.lr_q, q1, grads_q1),
-            q2: opt.q2.step(cfg.lr_q, q2, grads_q2),
-            v: opt.v.step(cfg.lr_v, v, grads_v),
+            policy: PolicyNetwork {
+                mlp: policy_mlp,
+                ..policy
+            },
+            q1: SoftQNetwork {
+                mlp: opt.q1.step(cfg.lr_q, q1.mlp, &mut grads_q1),
+            },
+            q2: SoftQNetwork {
+                mlp: opt.q2.step(cfg.lr_q, q2.mlp, &mut grads_q2),
+            },
+            v: ValueNetwork {
+                mlp: opt.v.step(cfg.lr_v, v.mlp, &mut grads_v),
+            },
         };
 
         let alpha_loss = match cfg.alpha.mode {

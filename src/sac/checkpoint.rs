@@ -1,15 +1,14 @@
 //! Agent checkpoints: networks, Adam states, α and counters in one directory, written atomically.
 //!
 //! Layout of `dir`: `agent.json` (format, the full `SacConfig`, counters, α and its Adam state),
-//! `<net>.bpk` (Burn's burnpack module record) and `<net>.adam.bpk` (optimiser state) for
-//! `policy`, `q1`, `q2`, `v`, plus `v_target.bpk`. Module records carry the parameter ids, so the
-//! restored Adam states line up with the restored parameters. The replay buffers are not saved.
+//! `<net>.bpk` (Burn's burnpack module record) and `<net>.adam.safetensors` (Adam moments) for
+//! `policy`, `q1`, `q2`, `v`, plus `v_target.bpk`. Adam moments are stored per layer position and
+//! checked against the network's layer sizes on load. The replay buffers are not saved.
 
 use std::fs;
 use std::path::{Path, PathBuf};
 
 use burn::module::Module;
-use burn::optim::ModuleOptimizer;
 use burn::store::ModuleRecord;
 use burn::tensor::Bytes;
 use rand::SeedableRng;
@@ -17,8 +16,9 @@ use serde::{Deserialize, Serialize};
 
 use super::agent::{Agent, Optimizers, TrainedNetworks};
 use super::config::{ConfigError, SacConfig};
+use super::fused_adam::MlpAdam;
 use super::inference::PolicyInference;
-use super::networks::PolicyNetwork;
+use super::networks::{PolicyNetwork, SoftQNetwork, ValueNetwork};
 use super::scalar_adam::ScalarAdam;
 
 const FORMAT: &str = "dual-arm-sac/agent";
@@ -107,10 +107,10 @@ fn write_module<M: Module>(dir: &Path, name: &str, module: M) -> Result<(), Chec
     fs::write(&path, &bytes[..]).map_err(io(&path))
 }
 
-fn write_optimizer(dir: &Path, name: &str, opt: &ModuleOptimizer) -> Result<(), CheckpointError> {
-    let path = dir.join(format!("{name}.adam.bpk"));
-    let bytes = opt.into_bytes().map_err(|e| record_err(&path, e))?;
-    fs::write(&path, &bytes[..]).map_err(io(&path))
+fn write_optimizer(dir: &Path, name: &str, opt: &MlpAdam) -> Result<(), CheckpointError> {
+    let path = dir.join(format!("{name}.adam.safetensors"));
+    let bytes = opt.to_safetensors().map_err(|e| record_err(&path, e))?;
+    fs::write(&path, bytes).map_err(io(&path))
 }
 
 fn read_module<M: Module>(dir: &Path, name: &str, module: M) -> Result<M, CheckpointError> {
@@ -131,18 +131,11 @@ fn read_module<M: Module>(dir: &Path, name: &str, module: M) -> Result<M, Checkp
 fn read_optimizer(
     dir: &Path,
     name: &str,
-    fresh: ModuleOptimizer,
-) -> Result<ModuleOptimizer, CheckpointError> {
-    let path = dir.join(format!("{name}.adam.bpk"));
+    layer_sizes: &[(usize, usize)],
+) -> Result<MlpAdam, CheckpointError> {
+    let path = dir.join(format!("{name}.adam.safetensors"));
     let bytes = fs::read(&path).map_err(io(&path))?;
-    let loaded = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        fresh.from_bytes(Bytes::from_bytes_vec(bytes))
-    }));
-    match loaded {
-        Ok(Ok(o)) => Ok(o),
-        Ok(Err(e)) => Err(record_err(&path, e)),
-        Err(_) => Err(record_err(&path, "malformed burnpack data")),
-    }
+    MlpAdam::from_safetensors(&bytes, layer_sizes).map_err(|e| record_err(&path, e))
 }
 
 /// Every config value that changes the shape or function of the networks.
@@ -272,12 +265,16 @@ impl Agent {
             v: read_module(dir, "v", fresh.v)?,
         };
         agent.v_target = read_module(dir, "v_target", agent.v_target)?;
-        let o = Optimizers::new(config);
+        let q_sizes = SoftQNetwork::mlp_config(config).layer_sizes();
         agent.optimizers = Optimizers {
-            policy: read_optimizer(dir, "policy", o.policy)?,
-            q1: read_optimizer(dir, "q1", o.q1)?,
-            q2: read_optimizer(dir, "q2", o.q2)?,
-            v: read_optimizer(dir, "v", o.v)?,
+            policy: read_optimizer(
+                dir,
+                "policy",
+                &PolicyNetwork::mlp_config(config).layer_sizes(),
+            )?,
+            q1: read_optimizer(dir, "q1", &q_sizes)?,
+            q2: read_optimizer(dir, "q2", &q_sizes)?,
+            v: read_optimizer(dir, "v", &ValueNetwork::mlp_config(config).layer_sizes())?,
         };
         agent.acting = PolicyInference::new(&nets.policy, config.backend.device());
         agent.nets = Some(nets);

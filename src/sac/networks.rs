@@ -99,6 +99,19 @@ fn linear_from(layer: &LayerWeights, device: &Device) -> Linear {
     }
 }
 
+/// Leaky-ReLU as s·x + (1 − s)·relu(x) (equal to max(x, s·x) for 0 ≤ s ≤ 1).
+///
+/// Why not `burn::nn::LeakyRelu`: Burn 0.22's autodiff has no leaky-ReLU op, so it records the
+/// trait default (compare, scale, `mask_where`), and Flex's `mask_where` path took a quarter of a
+/// paper-size update in a profile; ReLU has a fused forward and backward kernel.
+fn leaky_relu<const D: usize>(x: Tensor<D>, negative_slope: f64) -> Tensor<D> {
+    if negative_slope == 0.0 {
+        return burn::tensor::activation::relu(x);
+    }
+    x.clone().mul_scalar(negative_slope)
+        + burn::tensor::activation::relu(x).mul_scalar(1.0 - negative_slope)
+}
+
 fn host_vec<const D: usize>(t: Tensor<D>) -> Vec<f32> {
     t.into_data()
         .try_to_vec::<f32>()
@@ -152,7 +165,7 @@ impl Mlp {
     /// `x`: `[batch, d_input]` → `[batch, d_output]`.
     pub fn forward(&self, mut x: Tensor<2>) -> Tensor<2> {
         for layer in &self.hidden {
-            x = self.activation.forward(layer.forward(x));
+            x = leaky_relu(layer.forward(x), self.activation.negative_slope);
         }
         self.output.forward(x)
     }
