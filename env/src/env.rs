@@ -589,8 +589,8 @@ impl DualArmEnv {
                 terminated[i] = true;
             }
         }
-        for i in 0..2 {
-            self.arms[i].reached |= terminated[i];
+        for (arm, t) in self.arms.iter_mut().zip(terminated) {
+            arm.reached |= t;
         }
         let succeeded = self.arms[0].reached && self.arms[1].reached;
         let timed_out = !succeeded && self.cycle_in_round >= self.config.max_steps;

@@ -257,14 +257,14 @@ impl ObservationSpec {
             let v = (input.tool_position - input.target_position) * scale;
             v.iter().for_each(|&c| push(c));
             let (q1, _) = quat_steps();
-            for i in 0..4 {
-                push(QUAT_STEP_SCALE * (q1[i] - input.tool_quat[i]));
+            for (a, b) in q1.iter().zip(&input.tool_quat) {
+                push(QUAT_STEP_SCALE * (a - b));
             }
         }
         if g.quat_rev {
             let (_, q_rev) = quat_steps();
-            for i in 0..4 {
-                push(QUAT_STEP_SCALE * (q_rev[i] - input.tool_quat[i]));
+            for (a, b) in q_rev.iter().zip(&input.tool_quat) {
+                push(QUAT_STEP_SCALE * (a - b));
             }
         }
         if g.c_indx {

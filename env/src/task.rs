@@ -60,13 +60,11 @@ pub fn fixed_tool_rotation() -> UnitQuaternion<f64> {
 /// Eq. 25: θ_i = ran_i·S·g_i + μ_i with ran_i ∈ [−0.5, 0.5], g_i the range and μ_i the middle.
 pub fn sample_joints(arm: &ArmModel, range: f64, rng: &mut impl Rng) -> [f64; 7] {
     let lim = arm.limits();
-    let mut q = [0.0; 7];
-    for i in 0..7 {
+    std::array::from_fn(|i| {
         let g = (lim.upper_rad[i] - lim.lower_rad[i]).abs();
         let mu = 0.5 * (lim.upper_rad[i] + lim.lower_rad[i]);
-        q[i] = rng.random_range(-0.5..=0.5) * range * g + mu;
-    }
-    q
+        rng.random_range(-0.5..=0.5) * range * g + mu
+    })
 }
 
 /// The capsules C_indx needs from a forward-kinematics result.

@@ -1,6 +1,9 @@
 //! The environment's contracts: safety-layer events on constructed states, dual-agent rounds,
 //! observation bounds, determinism across thread counts, task samplers, rapier agreement.
 
+// Index loops here mirror the C_indx row/column layout being checked.
+#![allow(clippy::needless_range_loop)]
+
 use std::path::PathBuf;
 use std::sync::Arc;
 

@@ -333,6 +333,9 @@ pub fn train(
             };
             log.interval(&row).map_err(io_error(run_dir))?;
             write_scalars(&mut events, &row).map_err(io_error(run_dir))?;
+            // Flushed each interval so that `tail -f metrics.csv` and TensorBoard follow the run.
+            log.flush().map_err(io_error(run_dir))?;
+            events.flush().map_err(io_error(run_dir))?;
             bar.set_position(state.step);
             bar.set_message(format!(
                 "{:.0} env steps/s, {:.1} upd/s | success {:.2} coll {:.2} lim {:.2} reach {:.2} sing {:.2} | tol {:.3} m {:.2} S {:.2}",
