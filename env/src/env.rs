@@ -6,6 +6,8 @@
 //! *singularity* (a joint faster than the speed limit: the move is clamped), then *self-collision*
 //! on the clamped configurations of both arms (every arm with a moving link in a colliding pair
 //! holds). A cycle with any event earns the event penalty instead of R_d. Events never end a round.
+//! Planners that command joints go through [`DualArmEnv::step_joints`]: the same layer without
+//! the IK.
 
 use std::sync::Arc;
 
@@ -129,6 +131,14 @@ pub enum EnvError {
         side: ArmSide,
         /// The action as given.
         action: [f32; 8],
+    },
+    /// A joint target contained NaN or infinity.
+    #[error("{side:?} arm joint target {joints:?} is not finite")]
+    NonFiniteJoints {
+        /// Which arm.
+        side: ArmSide,
+        /// The joint targets as given (rad).
+        joints: [f64; 7],
     },
     /// The environment was stepped after its round ended without a reset.
     #[error("step after the round ended: call reset first")]
@@ -360,6 +370,32 @@ impl DualArmEnv {
         &self.arms[index(side)].fk
     }
 
+    /// The tool quaternion [w, x, y, z] of one arm with the sign the action is added to (kept
+    /// continuous from cycle to cycle).
+    pub fn tool_quat(&self, side: ArmSide) -> [f64; 4] {
+        self.arms[index(side)].quat
+    }
+
+    /// The target tool pose of one arm in this round.
+    pub fn target_tool(&self, side: ArmSide) -> Isometry3<f64> {
+        self.arms[index(side)].target_tool
+    }
+
+    /// Tool position error of one arm (m).
+    pub fn pos_error_m(&self, side: ArmSide) -> f64 {
+        self.arms[index(side)].pos_error_m()
+    }
+
+    /// Tool orientation error of one arm (quaternion distance).
+    pub fn quat_error(&self, side: ArmSide) -> f64 {
+        self.arms[index(side)].quat_error()
+    }
+
+    /// Whether the round has ended (both reached, or truncated).
+    pub fn round_over(&self) -> bool {
+        self.round_over
+    }
+
     /// Whether an arm has reached its target in this round.
     pub fn reached(&self, side: ArmSide) -> bool {
         self.arms[index(side)].reached
@@ -421,7 +457,7 @@ impl DualArmEnv {
         self.robot.arm(side)
     }
 
-    /// Action → desired pose → IK → reach, joint-limit and singularity checks.
+    /// Action → desired pose → IK, then the reach, joint-limit and singularity checks.
     fn propose(&self, side: ArmSide, action: &[f32; 8]) -> Proposal {
         let arm = self.arm_model(side);
         let state = &self.arms[index(side)];
@@ -453,6 +489,20 @@ impl DualArmEnv {
                 ..Events::default()
             });
         };
+        self.check_joints(side, solution)
+    }
+
+    /// The safety layer on one arm's proposed joints: reach (R_lim > 1), joint limit, then the
+    /// singularity clamp. Shared by tool actions (after IK) and direct joint targets.
+    fn check_joints(&self, side: ArmSide, solution: [f64; 7]) -> Proposal {
+        let arm = self.arm_model(side);
+        let state = &self.arms[index(side)];
+        let hold = |events: Events| Proposal {
+            joints: state.joints,
+            moves: false,
+            events,
+        };
+        let c = &self.config;
         let solved = arm.fk(&solution);
         if (solved.wrist - solved.shoulder).norm() > arm.reach_limit_m() {
             return hold(Events {
@@ -502,6 +552,41 @@ impl DualArmEnv {
                 return Err(EnvError::NonFiniteAction { side, action });
             }
         }
+        self.apply(curriculum, |env, side| {
+            env.propose(side, &actions[index(side)])
+        })
+    }
+
+    /// Steps both arms one cycle to the given joint targets (rad), through the same safety layer,
+    /// rewards and round accounting as [`Self::step`] minus the IK: reach (R_lim > 1), joint
+    /// limits, the singularity clamp and self-collision. For planners that command joints
+    /// (joint-space interpolation, RRT-Connect). An arm that has reached ignores its target.
+    pub fn step_joints(
+        &mut self,
+        targets_rad: &[[f64; 7]; 2],
+        curriculum: &Curriculum,
+    ) -> Result<StepResult, EnvError> {
+        if self.round_over {
+            return Err(EnvError::RoundOver);
+        }
+        for side in SIDES {
+            let joints = targets_rad[index(side)];
+            if joints.iter().any(|v| !v.is_finite()) {
+                return Err(EnvError::NonFiniteJoints { side, joints });
+            }
+        }
+        self.apply(curriculum, |env, side| {
+            env.check_joints(side, targets_rad[index(side)])
+        })
+    }
+
+    /// One cycle from the active arms' proposals: self-collision, the move (or the rapier
+    /// tracking), rewards, termination and the new observations.
+    fn apply(
+        &mut self,
+        curriculum: &Curriculum,
+        propose: impl Fn(&Self, ArmSide) -> Proposal,
+    ) -> Result<StepResult, EnvError> {
         let active = [!self.arms[0].reached, !self.arms[1].reached];
         let mut proposals = [Proposal {
             joints: self.arms[0].joints,
@@ -512,7 +597,7 @@ impl DualArmEnv {
         for side in SIDES {
             let i = index(side);
             if active[i] {
-                proposals[i] = self.propose(side, &actions[i]);
+                proposals[i] = propose(self, side);
             }
         }
 

@@ -11,6 +11,7 @@ pub mod ik;
 pub mod kinematics;
 pub mod observation;
 mod paden_kahan;
+pub mod planners;
 pub mod reward;
 pub mod robot;
 pub mod task;

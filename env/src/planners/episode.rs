@@ -1,0 +1,154 @@
+//! The evaluation episode (SPEC §8): one task, one planner, stepped through the environment until
+//! both arms are within the tolerances or the round times out (`max_steps`); events never stop
+//! it, they are counted by kind.
+
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use super::planner::{Command, Planner};
+use crate::curriculum::Curriculum;
+use crate::env::{DualArmEnv, EnvError, Events};
+use crate::robot::ArmSide;
+use crate::task::Task;
+
+/// Cycles with at least one event of each kind (either arm).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct EventCycles {
+    /// Cycles with a self-collision hold.
+    pub self_collision: u32,
+    /// Cycles with a joint-limit hold.
+    pub joint_limit: u32,
+    /// Cycles with a reach hold.
+    pub reach: u32,
+    /// Cycles with a singularity clamp.
+    pub singularity: u32,
+}
+
+impl EventCycles {
+    fn count(&mut self, e: &Events) {
+        self.self_collision += u32::from(e.self_collision);
+        self.joint_limit += u32::from(e.joint_limit);
+        self.reach += u32::from(e.reach);
+        self.singularity += u32::from(e.singularity);
+    }
+}
+
+/// What to keep of an episode beyond its record.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct EpisodeOptions {
+    /// Keep both arms' joints at every cycle (for trajectory pictures) (default: false).
+    pub record_trajectory: bool,
+}
+
+/// The outcome of one task for one planner.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeRecord {
+    /// Index of the task in its scenario's list.
+    pub task_index: usize,
+    /// Both arms ended within the tolerances before the timeout.
+    pub success: bool,
+    /// The planner found a plan (always true for reactive planners).
+    pub planned: bool,
+    /// Cycles run.
+    pub cycles: usize,
+    /// Cycle (1-based) at which each arm [right, left] reached its target, if it did.
+    pub reached_cycle: [Option<usize>; 2],
+    /// Event kinds that happened at least once (either arm).
+    pub events: Events,
+    /// Cycles with each event kind.
+    pub event_cycles: EventCycles,
+    /// Time until both arms reached (s), on success.
+    pub time_to_target_s: Option<f64>,
+    /// Length of each tool's path [right, left] (m).
+    pub path_length_m: [f64; 2],
+    /// Wall time of the planning phase (s).
+    pub plan_time_s: f64,
+    /// Mean wall time of one cycle's command (s).
+    pub command_time_per_cycle_s: f64,
+    /// Joints [right, left] at the start and after every cycle, if recorded.
+    #[serde(skip)]
+    pub trajectory: Option<Vec<[[f64; 7]; 2]>>,
+}
+
+impl EpisodeRecord {
+    /// The record with its wall-clock timings zeroed: what must be identical across runs.
+    pub fn without_timing(&self) -> Self {
+        Self {
+            plan_time_s: 0.0,
+            command_time_per_cycle_s: 0.0,
+            ..self.clone()
+        }
+    }
+}
+
+fn joints_pair(env: &DualArmEnv) -> [[f64; 7]; 2] {
+    [*env.joints(ArmSide::Right), *env.joints(ArmSide::Left)]
+}
+
+/// Runs `task` with `planner` in `env` (tolerances from `curriculum`, timeout the env's
+/// `max_steps`).
+pub fn run_episode(
+    env: &mut DualArmEnv,
+    task: &Task,
+    task_index: usize,
+    planner: &mut dyn Planner,
+    curriculum: &Curriculum,
+    options: EpisodeOptions,
+) -> Result<EpisodeRecord, EnvError> {
+    env.start_round(*task);
+    let started = Instant::now();
+    let planned = planner.plan(env, task);
+    let plan_time_s = started.elapsed().as_secs_f64();
+    let hold = Command::Joints(joints_pair(env));
+
+    let mut trajectory = options.record_trajectory.then(|| vec![joints_pair(env)]);
+    let mut events = Events::default();
+    let mut event_cycles = EventCycles::default();
+    let mut reached_cycle = [None; 2];
+    let mut path_length_m = [0.0; 2];
+    let mut command_time_s = 0.0;
+    loop {
+        let before = [ArmSide::Right, ArmSide::Left].map(|s| env.arm_fk(s).tool.translation.vector);
+        let started = Instant::now();
+        let command = if planned { planner.command(env) } else { hold };
+        command_time_s += started.elapsed().as_secs_f64();
+        let result = match command {
+            Command::Actions(actions) => env.step(&actions, curriculum)?,
+            Command::Joints(joints) => env.step_joints(&joints, curriculum)?,
+        };
+        for (i, side) in [ArmSide::Right, ArmSide::Left].into_iter().enumerate() {
+            let arm = result.arm(side);
+            events.merge(&arm.events);
+            path_length_m[i] += (env.arm_fk(side).tool.translation.vector - before[i]).norm();
+            if arm.terminated {
+                reached_cycle[i] = Some(result.cycle_in_round);
+            }
+        }
+        let mut cycle_events = result.right.events;
+        cycle_events.merge(&result.left.events);
+        event_cycles.count(&cycle_events);
+        if let Some(t) = &mut trajectory {
+            t.push(joints_pair(env));
+        }
+        if result.round_ended {
+            let cycles = result.cycle_in_round;
+            return Ok(EpisodeRecord {
+                task_index,
+                success: result.round_succeeded,
+                planned,
+                cycles,
+                reached_cycle,
+                events,
+                event_cycles,
+                time_to_target_s: result
+                    .round_succeeded
+                    .then(|| cycles as f64 * env.config().cycle_s),
+                path_length_m,
+                plan_time_s,
+                command_time_per_cycle_s: command_time_s / cycles as f64,
+                trajectory,
+            });
+        }
+    }
+}

@@ -1,0 +1,17 @@
+//! Motion planners judged by the environment's rules (SPEC §8): the classical baselines of the
+//! paper's Tables 5–7 and RRT-Connect, the episode runner that steps them through
+//! [`DualArmEnv`](crate::env::DualArmEnv)'s safety layer, and the seeded evaluation task lists.
+
+mod episode;
+mod joint_linear;
+mod planner;
+mod rrt_connect;
+mod task_list;
+mod workspace_linear;
+
+pub use episode::{EpisodeOptions, EpisodeRecord, run_episode};
+pub use joint_linear::JointLinear;
+pub use planner::{Command, Planner, sync_step};
+pub use rrt_connect::{RrtConfig, RrtConnect, RrtPath, plan_rrt_connect};
+pub use task_list::{sample_tasks, scenario_seed};
+pub use workspace_linear::WorkspaceLinear;
