@@ -3,7 +3,7 @@
 //! Why not `burn::optim::Adam`: it runs about twelve element-wise tensor ops per parameter
 //! tensor (each a full pass over memory plus an allocation); on the paper's 2.76 M parameters
 //! that was a large share of a CPU update. Here each tensor is read out (zero-copy on Flex when
-//! the tensor is not shared), updated in a single loop, and put back. The state is kept per
+//! the tensor is not shared), updated in place in a single loop, and put back. The state is kept per
 //! layer of the MLP (moments of weight and bias), so it is saved and restored by position.
 
 use std::collections::HashMap;
@@ -61,30 +61,27 @@ fn update_tensor<const D: usize>(
     let Some(grad) = grad else {
         return param;
     };
-    let shape = param.shape();
     let inner = param.inner();
     let device = inner.device();
-    let mut p = inner
-        .into_data()
-        .try_into_vec::<f32>()
-        .expect("parameters are f32");
-    let g = grad
-        .into_data()
-        .try_into_vec::<f32>()
-        .expect("gradients are f32");
+    // Both read-outs are zero-copy on Flex when the tensor is unshared; the update is in place
+    // and the buffer goes back into a tensor without a copy.
+    let mut data = inner.into_data();
+    let grad_data = grad.into_data();
+    let p = data.as_mut_slice::<f32>().expect("parameters are f32");
+    let g = grad_data.as_slice::<f32>().expect("gradients are f32");
     if moments.m.len() != p.len() {
         moments.m = vec![0.0; p.len()];
         moments.v = vec![0.0; p.len()];
     }
     // torch.optim.Adam (single-tensor form): m ← β1 m + (1 − β1) g; v ← β2 v + (1 − β2) g²;
     // p ← p − lr/(1 − β1^t) · m / (√v / √(1 − β2^t) + ε).
-    for (((p, g), m), v) in p.iter_mut().zip(&g).zip(&mut moments.m).zip(&mut moments.v) {
+    for (((p, g), m), v) in p.iter_mut().zip(g).zip(&mut moments.m).zip(&mut moments.v) {
         *m = c.beta_1 * *m + (1.0 - c.beta_1) * g;
         *v = c.beta_2 * *v + (1.0 - c.beta_2) * g * g;
         let denom = v.sqrt() / c.bias_correction2_sqrt + c.epsilon;
         *p -= c.step_size * *m / denom;
     }
-    let updated = Tensor::<D>::from_data(TensorData::new(p, shape), &device);
+    let updated = Tensor::<D>::from_data(data, &device);
     Tensor::from_inner(updated).require_grad()
 }
 
