@@ -19,23 +19,36 @@ fn every_file_in_configs_parses_validates_and_loads_its_robot() {
             continue;
         }
         let config = TrainConfig::load(&path).unwrap_or_else(|e| panic!("{e}"));
-        DualArmRobot::load(&config.robot.role_map).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        DualArmRobot::load(&config.robot.role_map)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         seen += 1;
     }
-    assert!(seen >= 8, "default, paper, smoke and five ablations: saw {seen}");
+    assert!(
+        seen >= 8,
+        "default, paper, smoke and five ablations: saw {seen}"
+    );
 }
 
 #[test]
 fn the_ablation_configs_switch_exactly_one_thing_off() {
     let default = TrainConfig::load(&root().join("configs/default.toml")).unwrap();
-    for (name, dim) in [("no-jinfo", 42), ("no-rlim", 54), ("no-thetatar", 48), ("no-quatrev", 51), ("no-constant", 55)] {
+    for (name, dim) in [
+        ("no-jinfo", 42),
+        ("no-rlim", 54),
+        ("no-thetatar", 48),
+        ("no-quatrev", 51),
+        ("no-constant", 55),
+    ] {
         let c = TrainConfig::load(&root().join(format!("configs/ablation-{name}.toml"))).unwrap();
         assert_eq!(c.sac.obs_dim, dim, "{name}");
         let mut normalised = c.clone();
         normalised.env.observation = default.env.observation;
         normalised.env.reward = default.env.reward;
         normalised.sac.obs_dim = default.sac.obs_dim;
-        assert_eq!(normalised, default, "{name} differs from default.toml in more than its switch");
+        assert_eq!(
+            normalised, default,
+            "{name} differs from default.toml in more than its switch"
+        );
         assert_ne!(c, default);
     }
 }
@@ -56,7 +69,10 @@ fn train_bin(config: &Path) -> (i32, String) {
         .arg(config.with_extension("run"))
         .output()
         .unwrap();
-    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
 }
 
 #[test]
@@ -66,21 +82,54 @@ fn broken_configs_fail_naming_the_file_and_the_key() {
     let role_map = root().join("models/dual_arm.toml");
     let smoke = smoke.replace("../models/dual_arm.toml", &role_map.display().to_string());
     let cases = [
-        ("unknown-key.toml", smoke.replace("max_steps = 60", "max_steps = 60\nmax_stepz = 3"), "max_stepz"),
-        ("wrong-type.toml", smoke.replace("batch_size = 32", "batch_size = \"32\""), "batch_size"),
-        ("out-of-range.toml", smoke.replace("update_every = 2", "update_every = 0"), "train.update_every"),
-        ("bad-tau.toml", smoke.replace("[sac]", "[sac]\ntau = 1.5"), "tau"),
-        ("missing-urdf.toml", smoke.replace(&role_map.display().to_string(), "/nonexistent/robot.toml"), "role_map"),
-        ("obs-mismatch.toml", smoke.replace("[sac]", "[env.observation]\nr_lim = false\n\n[sac]"), "sac.obs_dim"),
+        (
+            "unknown-key.toml",
+            smoke.replace("max_steps = 60", "max_steps = 60\nmax_stepz = 3"),
+            "max_stepz",
+        ),
+        (
+            "wrong-type.toml",
+            smoke.replace("batch_size = 32", "batch_size = \"32\""),
+            "batch_size",
+        ),
+        (
+            "out-of-range.toml",
+            smoke.replace("update_every = 2", "update_every = 0"),
+            "train.update_every",
+        ),
+        (
+            "bad-tau.toml",
+            smoke.replace("[sac]", "[sac]\ntau = 1.5"),
+            "tau",
+        ),
+        (
+            "missing-urdf.toml",
+            smoke.replace(&role_map.display().to_string(), "/nonexistent/robot.toml"),
+            "role_map",
+        ),
+        (
+            "obs-mismatch.toml",
+            smoke.replace("[sac]", "[env.observation]\nr_lim = false\n\n[sac]"),
+            "sac.obs_dim",
+        ),
     ];
     for (name, text, key) in cases {
         let path = write(&dir, name, &text);
         let (code, stderr) = train_bin(&path);
         assert_ne!(code, 0, "{name} must fail");
-        assert!(stderr.contains(name), "{name}: the message names the file: {stderr}");
-        assert!(stderr.contains(key), "{name}: the message names `{key}`: {stderr}");
+        assert!(
+            stderr.contains(name),
+            "{name}: the message names the file: {stderr}"
+        );
+        assert!(
+            stderr.contains(key),
+            "{name}: the message names `{key}`: {stderr}"
+        );
         assert!(!stderr.contains("panicked"), "{name}: {stderr}");
-        assert!(!path.with_extension("run").join("checkpoint").exists(), "{name}: no partial run left");
+        assert!(
+            !path.with_extension("run").join("checkpoint").exists(),
+            "{name}: no partial run left"
+        );
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }

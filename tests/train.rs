@@ -9,7 +9,8 @@ use dual_arm_sac::train::tensorboard::read_scalars;
 use dual_arm_sac::train::{TrainConfig, TrainError, TrainHooks, TrainOptions, checkpoint, train};
 
 fn smoke() -> TrainConfig {
-    TrainConfig::load(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("configs/smoke.toml")).expect("smoke config")
+    TrainConfig::load(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("configs/smoke.toml"))
+        .expect("smoke config")
 }
 
 fn fresh_dir(name: &str) -> PathBuf {
@@ -31,27 +32,53 @@ fn options(dir: &Path, resume: bool) -> TrainOptions {
 fn smoke_config_trains_end_to_end_and_leaves_every_output() {
     let config = smoke();
     let dir = fresh_dir("smoke");
-    let summary = train(&config, &options(&dir, false), &mut dual_arm_sac::train::NoHooks).unwrap();
+    let summary = train(
+        &config,
+        &options(&dir, false),
+        &mut dual_arm_sac::train::NoHooks,
+    )
+    .unwrap();
     assert_eq!(summary.steps, config.train.total_steps);
-    let expected_updates = (config.train.total_steps - config.train.warmup_steps) / config.train.update_every;
+    let expected_updates =
+        (config.train.total_steps - config.train.warmup_steps) / config.train.update_every;
     assert_eq!(summary.updates, expected_updates);
-    assert!(summary.rounds > 0, "a 60-cycle round limit must end rounds in 300 steps");
+    assert!(
+        summary.rounds > 0,
+        "a 60-cycle round limit must end rounds in 300 steps"
+    );
 
     let rows = read_metrics(&dir.join("metrics.csv")).unwrap();
-    assert_eq!(rows.len() as u64, config.train.total_steps / config.train.log_every);
+    assert_eq!(
+        rows.len() as u64,
+        config.train.total_steps / config.train.log_every
+    );
     assert_eq!(rows.last().unwrap().step, config.train.total_steps);
-    let after_warmup = rows.iter().find(|r| r.step > config.train.warmup_steps + config.train.log_every).unwrap();
-    assert!(after_warmup.losses[0][0] > 0.0, "V loss logged: {after_warmup:?}");
+    let after_warmup = rows
+        .iter()
+        .find(|r| r.step > config.train.warmup_steps + config.train.log_every)
+        .unwrap();
+    assert!(
+        after_warmup.losses[0][0] > 0.0,
+        "V loss logged: {after_warmup:?}"
+    );
     let rounds = std::fs::read_to_string(dir.join("rounds.csv")).unwrap();
     assert_eq!(rounds.lines().count() as u64, summary.rounds + 1);
 
     let scalars = read_scalars(&dir.join("events.out.tfevents.dual-arm-sac")).unwrap();
-    assert!(scalars.iter().any(|(tag, step, _)| tag == "right/v_loss" && *step == config.train.total_steps));
+    assert!(
+        scalars
+            .iter()
+            .any(|(tag, step, _)| tag == "right/v_loss" && *step == config.train.total_steps)
+    );
     assert!(scalars.iter().any(|(tag, _, _)| tag == "rates/success"));
 
     let png = std::fs::read(dir.join("learning_curves.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
-    assert!(png.len() > 10_000, "a drawn plot, not an empty canvas: {} bytes", png.len());
+    assert!(
+        png.len() > 10_000,
+        "a drawn plot, not an empty canvas: {} bytes",
+        png.len()
+    );
 
     let (agents, state) = checkpoint::load(&dir.join("checkpoint"), &config.sac).unwrap();
     assert_eq!(state.step, config.train.total_steps);
@@ -77,23 +104,50 @@ fn deterministic(rows: &[IntervalRow]) -> Vec<IntervalRow> {
 fn resuming_equals_an_uninterrupted_run() {
     let config = smoke();
     let whole = fresh_dir("whole");
-    train(&config, &options(&whole, false), &mut dual_arm_sac::train::NoHooks).unwrap();
+    train(
+        &config,
+        &options(&whole, false),
+        &mut dual_arm_sac::train::NoHooks,
+    )
+    .unwrap();
 
     let split = fresh_dir("split");
     let mut first_half = config.clone();
     first_half.train.total_steps = config.train.total_steps / 2;
-    train(&first_half, &options(&split, false), &mut dual_arm_sac::train::NoHooks).unwrap();
-    train(&config, &options(&split, true), &mut dual_arm_sac::train::NoHooks).unwrap();
+    train(
+        &first_half,
+        &options(&split, false),
+        &mut dual_arm_sac::train::NoHooks,
+    )
+    .unwrap();
+    train(
+        &config,
+        &options(&split, true),
+        &mut dual_arm_sac::train::NoHooks,
+    )
+    .unwrap();
 
     let (a, sa) = checkpoint::load(&whole.join("checkpoint"), &config.sac).unwrap();
     let (b, sb) = checkpoint::load(&split.join("checkpoint"), &config.sac).unwrap();
-    assert!(a.right.weights() == b.right.weights(), "right-arm weights differ");
-    assert!(a.left.weights() == b.left.weights(), "left-arm weights differ");
+    assert!(
+        a.right.weights() == b.right.weights(),
+        "right-arm weights differ"
+    );
+    assert!(
+        a.left.weights() == b.left.weights(),
+        "left-arm weights differ"
+    );
     assert!(a.right.replay() == b.right.replay() && a.left.replay() == b.left.replay());
-    assert_eq!((sa.step, sa.rounds, sa.transitions), (sb.step, sb.rounds, sb.transitions));
+    assert_eq!(
+        (sa.step, sa.rounds, sa.transitions),
+        (sb.step, sb.rounds, sb.transitions)
+    );
     assert_eq!(sa.curriculum, sb.curriculum);
     assert_eq!(sa.envs, sb.envs);
-    let (ma, mb) = (read_metrics(&whole.join("metrics.csv")).unwrap(), read_metrics(&split.join("metrics.csv")).unwrap());
+    let (ma, mb) = (
+        read_metrics(&whole.join("metrics.csv")).unwrap(),
+        read_metrics(&split.join("metrics.csv")).unwrap(),
+    );
     assert_eq!(ma.len(), mb.len());
     assert!(deterministic(&ma) == deterministic(&mb), "metrics differ");
     assert_eq!(
@@ -132,9 +186,22 @@ fn a_nan_loss_stops_training_and_keeps_the_last_checkpoint() {
         other => panic!("expected an update error, got {other}"),
     }
     let message = err.to_string();
-    assert!(message.contains("not finite") && message.contains("checkpoint"), "{message}");
+    assert!(
+        message.contains("not finite") && message.contains("checkpoint"),
+        "{message}"
+    );
     let (agents, state) = checkpoint::load(&dir.join("checkpoint"), &config.sac).unwrap();
-    assert_eq!(state.step, config.train.checkpoint_every, "the last good checkpoint is the one before the NaN");
-    assert!(agents.right.weights().v.iter().all(|l| l.weight.iter().all(|w| w.is_finite())));
+    assert_eq!(
+        state.step, config.train.checkpoint_every,
+        "the last good checkpoint is the one before the NaN"
+    );
+    assert!(
+        agents
+            .right
+            .weights()
+            .v
+            .iter()
+            .all(|l| l.weight.iter().all(|w| w.is_finite()))
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
