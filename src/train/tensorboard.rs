@@ -212,6 +212,8 @@ mod tests {
     use super::*;
 
     #[test]
+    // The mask is written out as TFRecord's spec states it, not as the code under test does.
+    #[allow(clippy::manual_rotate)]
     fn crc32c_matches_the_standard_check_value() {
         // The CRC-32C (Castagnoli) check value of "123456789" is 0xE3069283 (RFC 3720 B.4).
         assert_eq!(crc32c::crc32c(b"123456789"), 0xE306_9283);
