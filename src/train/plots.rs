@@ -13,7 +13,7 @@ use super::metrics::IntervalRow;
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
 
-fn register_font() {
+pub(crate) fn register_font() {
     REGISTER.call_once(|| {
         // The bundled font is valid; a failure would only cost the labels.
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);

@@ -1,0 +1,19 @@
+//! Evaluation (`cargo run --release --bin evaluate`, SPEC §8): the paper's test scenarios for the
+//! learned planner and the baselines on identical seeded task lists, with Tables 5–7, JSON and
+//! plots.
+
+mod error;
+mod options;
+mod plots;
+mod report;
+mod runner;
+mod sac_planner;
+mod summary;
+
+pub use error::EvalError;
+pub use options::{EvalOptions, PlannerKind};
+pub use plots::{write_rate_chart, write_trajectory_picture};
+pub use report::{ScenarioResults, markdown_tables, write_results};
+pub use runner::{EvalResults, TaskListSpec, evaluate, evaluate_scenario};
+pub use sac_planner::{SacPlanner, resolve_checkpoint};
+pub use summary::PlannerSummary;

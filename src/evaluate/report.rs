@@ -1,0 +1,169 @@
+//! The report: Markdown tables laid out like the paper's Tables 5–7, `results.json`, and the
+//! PNGs, written atomically to the output directory.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use dual_arm_env::DualArmRobot;
+use dual_arm_env::config::Scenario;
+use dual_arm_env::planners::EpisodeRecord;
+use dual_arm_env::task::Task;
+use serde::Serialize;
+
+use super::runner::{EvalResults, create_dir};
+use super::{EvalError, EvalOptions, PlannerKind, PlannerSummary};
+
+/// One scenario's task list, records and summaries.
+#[derive(Clone, Debug)]
+pub struct ScenarioResults {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// The task list every planner ran.
+    pub tasks: Vec<Task>,
+    /// Per planner, one record per task.
+    pub records: Vec<(PlannerKind, Vec<EpisodeRecord>)>,
+    /// Per planner, in the same order.
+    pub summaries: Vec<PlannerSummary>,
+}
+
+fn table_number(s: Scenario) -> &'static str {
+    match s {
+        Scenario::Random => "Table 5 — completely random tasks (S = 1)",
+        Scenario::FixedOrientation => "Table 6 — random positions, fixed orientation",
+        Scenario::CollisionProne => "Table 7 — collision-prone zone (|y| ≤ 0.20 m)",
+    }
+}
+
+fn opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or("–".to_string(), |v| format!("{v:.digits$}"))
+}
+
+/// The Markdown tables of all scenarios.
+pub fn markdown_tables(results: &EvalResults, options: &EvalOptions) -> String {
+    let mut md = String::new();
+    for s in &results.scenarios {
+        let _ = writeln!(
+            md,
+            "### {} ({} tasks, seed {}, {:?} mode, timeout {} cycles)\n",
+            table_number(s.scenario),
+            s.tasks.len(),
+            options.seed,
+            results.env.mode,
+            results.env.max_steps
+        );
+        md.push_str("| Method/Item | Success | Self-Collision | Joint Limit | Reach | Singularity | Time to target (s) | Tool path (m) | Plan (ms/task) | Compute (ms/cycle) |\n");
+        md.push_str("|---|---|---|---|---|---|---|---|---|---|\n");
+        for ((kind, _), m) in s.records.iter().zip(&s.summaries) {
+            let _ = writeln!(
+                md,
+                "| {} | {:.1}% | {:.1}% | {:.1}% | {:.1}% | {:.1}% | {} | {} | {:.2} | {:.4} |",
+                kind.table_name(),
+                m.success_pct,
+                m.self_collision_pct,
+                m.joint_limit_pct,
+                m.reach_pct,
+                m.singularity_pct,
+                opt(m.mean_time_to_target_s, 2),
+                opt(m.mean_path_length_m, 3),
+                m.mean_plan_time_ms,
+                m.mean_cycle_time_ms
+            );
+        }
+        md.push('\n');
+    }
+    md.push_str("Rates: share of tasks with at least one event of the kind. Time to target and tool path (per arm) over the successful tasks. Success: both tools within 0.01 m and quaternion distance 0.2 before the timeout; events never stop a task.\n");
+    md
+}
+
+#[derive(Serialize)]
+struct JsonScenario<'a> {
+    scenario: &'static str,
+    summaries: &'a [PlannerSummary],
+    records: Vec<JsonRecords<'a>>,
+}
+
+#[derive(Serialize)]
+struct JsonRecords<'a> {
+    planner: &'static str,
+    episodes: &'a [EpisodeRecord],
+}
+
+#[derive(Serialize)]
+struct JsonResults<'a> {
+    seed: u64,
+    tasks: usize,
+    mode: dual_arm_env::config::SimMode,
+    max_steps: usize,
+    checkpoint: Option<String>,
+    scenarios: Vec<JsonScenario<'a>>,
+}
+
+/// Writes `bytes` to `path` through a temporary file and a rename.
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), EvalError> {
+    let tmp = path.with_extension("tmp");
+    let io = |source| EvalError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    std::fs::write(&tmp, bytes).map_err(io)?;
+    std::fs::rename(&tmp, path).map_err(io)
+}
+
+/// Prints nothing; writes results.md, results.json, rates.png and the trajectory pictures.
+pub fn write_results(
+    dir: &Path,
+    options: &EvalOptions,
+    results: &EvalResults,
+    robot: &DualArmRobot,
+) -> Result<(), EvalError> {
+    create_dir(dir)?;
+    write_atomic(
+        &dir.join("results.md"),
+        markdown_tables(results, options).as_bytes(),
+    )?;
+    let json = JsonResults {
+        seed: options.seed,
+        tasks: options.tasks,
+        mode: results.env.mode,
+        max_steps: results.env.max_steps,
+        checkpoint: options.checkpoint.as_ref().map(|p| p.display().to_string()),
+        scenarios: results
+            .scenarios
+            .iter()
+            .map(|s| JsonScenario {
+                scenario: s.scenario.name(),
+                summaries: &s.summaries,
+                records: s
+                    .records
+                    .iter()
+                    .map(|(k, r)| JsonRecords {
+                        planner: k.name(),
+                        episodes: r,
+                    })
+                    .collect(),
+            })
+            .collect(),
+    };
+    let text = serde_json::to_string_pretty(&json).expect("results serialise");
+    write_atomic(&dir.join("results.json"), text.as_bytes())?;
+    super::plots::write_rate_chart(&dir.join("rates.png"), &results.scenarios)?;
+    for s in &results.scenarios {
+        for (kind, records) in &s.records {
+            for r in records.iter().filter(|r| r.trajectory.is_some()) {
+                let name = format!(
+                    "trajectory_{}_{}_{}.png",
+                    s.scenario.name(),
+                    kind.name(),
+                    r.task_index
+                );
+                super::plots::write_trajectory_picture(
+                    &dir.join(name),
+                    robot,
+                    r,
+                    &s.tasks[r.task_index],
+                )?;
+            }
+        }
+    }
+    Ok(())
+}

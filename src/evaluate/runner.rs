@@ -1,0 +1,179 @@
+//! Runs each planner on each scenario's task list: the list is drawn once per scenario from the
+//! seed, tasks run in parallel (rayon), each in its own environment, so results do not depend on
+//! the thread count.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use dual_arm_env::DualArmRobot;
+use dual_arm_env::config::{EnvConfig, Scenario};
+use dual_arm_env::curriculum::Curriculum;
+use dual_arm_env::env::DualArmEnv;
+use dual_arm_env::planners::{
+    EpisodeOptions, EpisodeRecord, JointLinear, Planner, RrtConfig, RrtConnect, WorkspaceLinear,
+    run_episode, sample_tasks,
+};
+use dual_arm_env::task::TaskSampler;
+use rayon::prelude::*;
+
+use super::report::ScenarioResults;
+use super::{EvalError, EvalOptions, PlannerKind, PlannerSummary, SacPlanner, resolve_checkpoint};
+use crate::train::TrainConfig;
+
+/// Everything an evaluation produced.
+#[derive(Clone, Debug)]
+pub struct EvalResults {
+    /// The environment settings used (mode and timeout included).
+    pub env: EnvConfig,
+    /// Per scenario, in the order asked.
+    pub scenarios: Vec<ScenarioResults>,
+}
+
+/// One scenario's task list.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TaskListSpec {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// Tasks.
+    pub tasks: usize,
+    /// Seed of the list (and of RRT-Connect).
+    pub seed: u64,
+    /// Records of the first this many tasks keep their trajectories.
+    pub trajectory_tasks: usize,
+}
+
+/// Runs `planners` on the task list of `spec` (S = 1, final tolerances).
+pub fn evaluate_scenario(
+    robot: &Arc<DualArmRobot>,
+    env: &EnvConfig,
+    spec: TaskListSpec,
+    planners: &[PlannerKind],
+    sac: Option<&SacPlanner>,
+) -> Result<ScenarioResults, EvalError> {
+    let TaskListSpec {
+        scenario,
+        tasks: n,
+        seed,
+        trajectory_tasks,
+    } = spec;
+    let sampler = TaskSampler {
+        scenario,
+        limits_m: env.collision_limits.as_array(),
+        collision_prone_half_width_m: env.collision_prone_half_width_m,
+    };
+    let tasks = sample_tasks(robot, &sampler, 1.0, n, seed)?;
+    let curriculum = Curriculum::final_values(env.curriculum);
+    // The env's own first task is never used: `run_episode` starts the given one.
+    let env_cfg = EnvConfig {
+        scenario: Scenario::Random,
+        ..env.clone()
+    };
+    let mut planner_records = Vec::new();
+    for &kind in planners {
+        let records = tasks
+            .par_iter()
+            .enumerate()
+            .map(|(i, task)| -> Result<EpisodeRecord, EvalError> {
+                let mut env = DualArmEnv::new(Arc::clone(robot), &env_cfg, 0, 1.0)?;
+                let mut planner: Box<dyn Planner> = match kind {
+                    PlannerKind::JointLinear => Box::new(JointLinear::default()),
+                    PlannerKind::WorkspaceLinear => Box::new(WorkspaceLinear),
+                    PlannerKind::RrtConnect => Box::new(RrtConnect::new(RrtConfig {
+                        seed,
+                        ..RrtConfig::default()
+                    })),
+                    PlannerKind::Sac => Box::new(sac.ok_or(EvalError::MissingCheckpoint)?.clone()),
+                };
+                let options = EpisodeOptions {
+                    record_trajectory: i < trajectory_tasks,
+                };
+                Ok(run_episode(
+                    &mut env,
+                    task,
+                    i,
+                    planner.as_mut(),
+                    &curriculum,
+                    options,
+                )?)
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        planner_records.push((kind, records));
+    }
+    Ok(ScenarioResults {
+        scenario,
+        tasks,
+        summaries: planner_records
+            .iter()
+            .map(|(k, r)| PlannerSummary::from_records(k.name(), r))
+            .collect(),
+        records: planner_records,
+    })
+}
+
+/// The config an evaluation uses: the checkpoint's saved one, else `options.config`.
+fn load_config(
+    options: &EvalOptions,
+) -> Result<(TrainConfig, Option<std::path::PathBuf>), EvalError> {
+    match &options.checkpoint {
+        Some(dir) => {
+            let ckpt = resolve_checkpoint(dir)?;
+            Ok((TrainConfig::load(&ckpt.join("config.toml"))?, Some(ckpt)))
+        }
+        None => Ok((TrainConfig::load(&options.config)?, None)),
+    }
+}
+
+/// Runs the whole evaluation and writes results.md, results.json and the PNGs to
+/// `options.out_dir`.
+pub fn evaluate(options: &EvalOptions) -> Result<EvalResults, EvalError> {
+    let (config, ckpt) = load_config(options)?;
+    let mut env = config.env.clone();
+    if let Some(mode) = options.mode {
+        env.mode = mode;
+    }
+    if let Some(max_steps) = options.max_steps {
+        env.max_steps = max_steps;
+    }
+    let robot = Arc::new(DualArmRobot::load(&config.robot.role_map)?);
+    let sac = if options.planners.contains(&PlannerKind::Sac) {
+        let dir = ckpt.as_deref().ok_or(EvalError::MissingCheckpoint)?;
+        let planner = SacPlanner::load(dir, &config)?;
+        let obs_dim = dual_arm_env::observation::ObservationSpec::new(env.observation).dim();
+        if planner.obs_dim() != obs_dim {
+            return Err(EvalError::Checkpoint {
+                path: dir.to_path_buf(),
+                message: format!(
+                    "policy takes {} observations, the config's env gives {obs_dim}",
+                    planner.obs_dim()
+                ),
+            });
+        }
+        Some(planner)
+    } else {
+        None
+    };
+    let scenarios = options
+        .scenarios
+        .iter()
+        .map(|&scenario| {
+            let spec = TaskListSpec {
+                scenario,
+                tasks: options.tasks,
+                seed: options.seed,
+                trajectory_tasks: options.plot_tasks,
+            };
+            evaluate_scenario(&robot, &env, spec, &options.planners, sac.as_ref())
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let results = EvalResults { env, scenarios };
+    super::report::write_results(&options.out_dir, options, &results, &robot)?;
+    Ok(results)
+}
+
+/// Creates `dir` (and parents).
+pub(crate) fn create_dir(dir: &Path) -> Result<(), EvalError> {
+    std::fs::create_dir_all(dir).map_err(|source| EvalError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })
+}

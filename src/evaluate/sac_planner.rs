@@ -1,0 +1,90 @@
+//! The learned planner `sac`: each arm's policy of a training checkpoint, deterministic mean
+//! actions tanh(μ(s)), one per arm per cycle, as deployed.
+
+use std::path::{Path, PathBuf};
+
+use dual_arm_env::ArmSide;
+use dual_arm_env::env::DualArmEnv;
+use dual_arm_env::planners::{Command, Planner};
+use dual_arm_env::task::Task;
+
+use super::EvalError;
+use crate::sac::PolicyInference;
+use crate::train::TrainConfig;
+
+/// The agent folder of a run: `RUN/checkpoint/` if present, else `dir` itself when it holds
+/// `right/`, `left/` and `config.toml`.
+pub fn resolve_checkpoint(dir: &Path) -> Result<PathBuf, EvalError> {
+    let candidates = [
+        dir.join(crate::train::trainer::CHECKPOINT_DIR),
+        dir.to_path_buf(),
+    ];
+    candidates
+        .into_iter()
+        .find(|d| d.join("config.toml").is_file() && d.join("right").is_dir() && d.join("left").is_dir())
+        .ok_or_else(|| EvalError::Checkpoint {
+            path: dir.to_path_buf(),
+            message: "no config.toml, right/ and left/ here or in checkpoint/ (give a run directory of `train`)".into(),
+        })
+}
+
+/// Both arms' policies.
+#[derive(Clone, Debug)]
+pub struct SacPlanner {
+    policies: [PolicyInference; 2],
+    action: [f32; 8],
+}
+
+impl SacPlanner {
+    /// Loads `right/` and `left/` of a checkpoint folder with the learner settings of `config`.
+    pub fn load(checkpoint: &Path, config: &TrainConfig) -> Result<Self, EvalError> {
+        let load = |side: &str| {
+            let path = checkpoint.join(side);
+            PolicyInference::load(&path, &config.sac)
+                .map_err(|source| EvalError::Policy { path, source })
+        };
+        let policies = [load("right")?, load("left")?];
+        for (p, side) in policies.iter().zip(["right", "left"]) {
+            if p.action_dim() != 8 {
+                return Err(EvalError::Checkpoint {
+                    path: checkpoint.join(side),
+                    message: format!(
+                        "policy outputs {} actions, the environment takes 8",
+                        p.action_dim()
+                    ),
+                });
+            }
+        }
+        Ok(Self {
+            policies,
+            action: [0.0; 8],
+        })
+    }
+
+    /// Observation size the policies take.
+    pub fn obs_dim(&self) -> usize {
+        self.policies[0].obs_dim()
+    }
+}
+
+impl Planner for SacPlanner {
+    fn name(&self) -> &str {
+        "sac"
+    }
+
+    fn plan(&mut self, _env: &DualArmEnv, _task: &Task) -> bool {
+        true
+    }
+
+    fn command(&mut self, env: &DualArmEnv) -> Command {
+        let mut actions = [[0.0f32; 8]; 2];
+        for (i, side) in [ArmSide::Right, ArmSide::Left].into_iter().enumerate() {
+            // A reached arm is held by the environment: no inference for it.
+            if !env.reached(side) {
+                self.policies[i].mean_action_into(env.observation(side), 1, &mut self.action);
+                actions[i] = self.action;
+            }
+        }
+        Command::Actions(actions)
+    }
+}

@@ -1,0 +1,198 @@
+//! Evaluation contracts: the rate arithmetic on hand-made records, results independent of the
+//! thread count and identical for the same seed, the written report, bad input.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use dual_arm_env::DualArmRobot;
+use dual_arm_env::config::{EnvConfig, Scenario};
+use dual_arm_env::env::Events;
+use dual_arm_env::planners::{EpisodeRecord, EventCycles};
+use dual_arm_sac::evaluate::{
+    EvalError, EvalOptions, PlannerKind, PlannerSummary, TaskListSpec, evaluate, evaluate_scenario,
+};
+
+fn record(
+    success: bool,
+    events: Events,
+    time_s: Option<f64>,
+    path_m: [f64; 2],
+    planned: bool,
+) -> EpisodeRecord {
+    EpisodeRecord {
+        task_index: 0,
+        success,
+        planned,
+        cycles: 10,
+        reached_cycle: [None, None],
+        events,
+        event_cycles: EventCycles::default(),
+        time_to_target_s: time_s,
+        path_length_m: path_m,
+        plan_time_s: 0.002,
+        command_time_per_cycle_s: 0.0001,
+        trajectory: None,
+    }
+}
+
+#[test]
+fn rates_and_means_of_hand_made_records() {
+    let none = Events::default();
+    let coll = Events {
+        self_collision: true,
+        ..none
+    };
+    let jl_sing = Events {
+        joint_limit: true,
+        singularity: true,
+        ..none
+    };
+    let reach = Events {
+        reach: true,
+        self_collision: true,
+        ..none
+    };
+    let records = [
+        record(true, none, Some(1.2), [0.5, 0.7], true),
+        record(true, coll, Some(2.0), [1.0, 1.2], true),
+        record(false, jl_sing, None, [9.0, 9.0], true),
+        record(false, reach, None, [3.0, 3.0], true),
+        record(false, none, None, [0.0, 0.0], false),
+    ];
+    let s = PlannerSummary::from_records("x", &records);
+    assert_eq!(s.tasks, 5);
+    // By hand: 2 of 5 succeeded; self-collision in 2 (#2, #4), joint limit 1, reach 1, singularity 1.
+    assert_eq!(s.success_pct, 40.0);
+    assert_eq!(s.self_collision_pct, 40.0);
+    assert_eq!(s.joint_limit_pct, 20.0);
+    assert_eq!(s.reach_pct, 20.0);
+    assert_eq!(s.singularity_pct, 20.0);
+    // Successful tasks only: (1.2 + 2.0) / 2 = 1.6 s; per-arm path ((0.5+0.7)/2 + (1.0+1.2)/2) / 2 = 0.85 m.
+    assert!((s.mean_time_to_target_s.unwrap() - 1.6).abs() < 1e-12);
+    assert!((s.mean_path_length_m.unwrap() - 0.85).abs() < 1e-12);
+    assert_eq!(s.plan_failures, 1);
+    assert!((s.mean_plan_time_ms - 2.0).abs() < 1e-12);
+    assert!((s.mean_cycle_time_ms - 0.1).abs() < 1e-12);
+    let empty = PlannerSummary::from_records("x", &[record(false, none, None, [1.0, 1.0], true)]);
+    assert_eq!(
+        (empty.mean_time_to_target_s, empty.mean_path_length_m),
+        (None, None)
+    );
+}
+
+fn robot() -> Arc<DualArmRobot> {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("models/dual_arm.toml");
+    Arc::new(DualArmRobot::load(&path).unwrap())
+}
+
+#[test]
+fn results_do_not_depend_on_the_thread_count_and_repeat_with_the_seed() {
+    let robot = robot();
+    let env = EnvConfig {
+        max_steps: 300,
+        ..EnvConfig::default()
+    };
+    let planners = [
+        PlannerKind::JointLinear,
+        PlannerKind::WorkspaceLinear,
+        PlannerKind::RrtConnect,
+    ];
+    let spec = |seed| TaskListSpec {
+        scenario: Scenario::CollisionProne,
+        tasks: 6,
+        seed,
+        trajectory_tasks: 0,
+    };
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| evaluate_scenario(&robot, &env, spec(42), &planners, None))
+            .unwrap()
+    };
+    let (a, b) = (run(1), run(2));
+    assert_eq!(a.tasks, b.tasks);
+    for ((ka, ra), (kb, rb)) in a.records.iter().zip(&b.records) {
+        assert_eq!(ka, kb);
+        assert_eq!(ra.len(), 6);
+        let strip = |r: &[EpisodeRecord]| r.iter().map(|e| e.without_timing()).collect::<Vec<_>>();
+        assert_eq!(strip(ra), strip(rb), "{ka:?}");
+        for (i, e) in ra.iter().enumerate() {
+            assert_eq!(e.task_index, i);
+        }
+    }
+    // Another seed, other tasks.
+    let other = evaluate_scenario(&robot, &env, spec(43), &planners[..1], None).unwrap();
+    assert_ne!(other.tasks, a.tasks);
+}
+
+#[test]
+fn evaluate_writes_tables_json_and_plots() {
+    let out = std::env::temp_dir().join(format!("dual-arm-eval-{}", std::process::id()));
+    let options = EvalOptions {
+        planners: vec![PlannerKind::JointLinear, PlannerKind::RrtConnect],
+        config: PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("configs/default.toml"),
+        scenarios: vec![Scenario::Random],
+        tasks: 4,
+        max_steps: Some(400),
+        out_dir: out.clone(),
+        plot_tasks: 1,
+        ..EvalOptions::default()
+    };
+    let results = evaluate(&options).unwrap();
+    let md = std::fs::read_to_string(out.join("results.md")).unwrap();
+    assert!(md.contains("Table 5") && md.contains("joint-linear") && md.contains("rrt-connect"));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let summaries = &json["scenarios"][0]["summaries"];
+    assert_eq!(summaries[0]["planner"], "joint-linear");
+    assert_eq!(
+        summaries[1]["success_pct"].as_f64().unwrap(),
+        results.scenarios[0].summaries[1].success_pct
+    );
+    assert_eq!(
+        json["scenarios"][0]["records"][0]["episodes"]
+            .as_array()
+            .unwrap()
+            .len(),
+        4
+    );
+    for png in [
+        "rates.png",
+        "trajectory_random_joint-linear_0.png",
+        "trajectory_random_rrt-connect_0.png",
+    ] {
+        let bytes = std::fs::read(out.join(png)).unwrap();
+        assert_eq!(&bytes[..4], b"\x89PNG", "{png}");
+    }
+    assert!(!out.join("trajectory_random_joint-linear_1.png").exists());
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn sac_without_a_checkpoint_and_a_missing_config_are_errors() {
+    let base = EvalOptions {
+        tasks: 1,
+        out_dir: std::env::temp_dir().join("dual-arm-eval-never"),
+        ..EvalOptions::default()
+    };
+    let sac = EvalOptions {
+        planners: vec![PlannerKind::Sac],
+        config: PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("configs/default.toml"),
+        ..base.clone()
+    };
+    assert!(matches!(evaluate(&sac), Err(EvalError::MissingCheckpoint)));
+    let missing = EvalOptions {
+        config: PathBuf::from("no/such.toml"),
+        ..base.clone()
+    };
+    let e = evaluate(&missing).unwrap_err();
+    assert!(e.to_string().contains("no/such.toml"), "{e}");
+    let ckpt = EvalOptions {
+        checkpoint: Some(PathBuf::from("/nonexistent-run")),
+        ..sac
+    };
+    let e = evaluate(&ckpt).unwrap_err();
+    assert!(e.to_string().contains("/nonexistent-run"), "{e}");
+}
