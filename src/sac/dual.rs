@@ -22,9 +22,10 @@ impl DualAgents {
         })
     }
 
-    /// One gradient step of each agent, the two on two OS threads at once (each agent draws from
-    /// its own RNG, so the result does not depend on the scheduling). On a 2-core machine this
-    /// beats running them one after the other with intra-op threads: see the README's bench table.
+    /// One gradient step of each agent, the two as a `rayon::join` (each agent draws from its own
+    /// RNG, so the result does not depend on the scheduling). Both run on rayon workers, so
+    /// Burn's intra-op parallel loops of one agent are only stolen by a worker the other agent
+    /// leaves idle; with plain OS threads both agents would queue their loops on the same pool.
     pub fn update_both<R: Rng + Send>(
         &mut self,
         rng_right: &mut R,
@@ -34,12 +35,7 @@ impl DualAgents {
         Result<UpdateStats, AgentError>,
     ) {
         let (right, left) = (&mut self.right, &mut self.left);
-        std::thread::scope(|scope| {
-            let handle = scope.spawn(|| left.update(rng_left));
-            let stats_right = right.update(rng_right);
-            let stats_left = handle.join().expect("left-arm update thread panicked");
-            (stats_right, stats_left)
-        })
+        rayon::join(|| right.update(rng_right), || left.update(rng_left))
     }
 
     /// The same two steps one after the other on the calling thread.
