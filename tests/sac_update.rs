@@ -203,3 +203,50 @@ fn terminated_rows_do_not_bootstrap_and_truncated_rows_do() {
     assert!(close(q_loss(false, true), expect(-1.0 + 0.99 * v_bar)));
     assert!(close(q_loss(false, false), expect(-1.0 + 0.99 * v_bar)));
 }
+
+#[test]
+fn two_agents_are_independent_and_the_parallel_step_equals_the_sequential_one() {
+    let config = tiny(Backend::Flex);
+    let make = || {
+        let mut pair = dual_arm_sac::sac::DualAgents::new(&config, 21).unwrap();
+        for (k, agent) in [&mut pair.right, &mut pair.left].into_iter().enumerate() {
+            let filled_agent = filled(config.clone(), 30 + k as u64);
+            for i in 0..2 {
+                for age in 0..filled_agent.replay().buffers()[i].len() {
+                    let t = filled_agent.replay().buffers()[i].get(age).unwrap();
+                    let (o, a, n) = (t.obs, t.action, t.next_obs);
+                    agent
+                        .replay_mut()
+                        .push(i, o, a, t.reward, n, t.terminated, t.truncated)
+                        .unwrap();
+                }
+            }
+        }
+        pair
+    };
+    let (mut parallel, mut sequential) = (make(), make());
+    assert_ne!(parallel.right.weights(), parallel.left.weights());
+    let left_before = parallel.left.weights();
+    parallel
+        .right
+        .update(&mut ChaCha8Rng::seed_from_u64(0))
+        .unwrap();
+    assert_eq!(
+        parallel.left.weights(),
+        left_before,
+        "one arm's step leaves the other arm alone"
+    );
+    sequential
+        .right
+        .update(&mut ChaCha8Rng::seed_from_u64(0))
+        .unwrap();
+    let (mut r1, mut l1) = (ChaCha8Rng::seed_from_u64(1), ChaCha8Rng::seed_from_u64(2));
+    let (mut r2, mut l2) = (r1.clone(), l1.clone());
+    for _ in 0..3 {
+        let (a, b) = parallel.update_both(&mut r1, &mut l1);
+        let (c, d) = sequential.update_both_sequential(&mut r2, &mut l2);
+        assert_eq!((a.unwrap(), b.unwrap()), (c.unwrap(), d.unwrap()));
+    }
+    assert_eq!(parallel.right.weights(), sequential.right.weights());
+    assert_eq!(parallel.left.weights(), sequential.left.weights());
+}
