@@ -128,10 +128,20 @@ pub fn write_trajectory_picture(
         return Ok(());
     };
     draw_png(path, |tmp| {
-        let root = BitMapBackend::new(tmp, (1200, 600)).into_drawing_area();
+        let root = BitMapBackend::new(tmp, (1200, 640)).into_drawing_area();
         root.fill(&WHITE)?;
+        let e = &record.events;
+        let kinds: Vec<&str> = [
+            (e.self_collision, "self-collision"),
+            (e.joint_limit, "joint limit"),
+            (e.reach, "reach"),
+            (e.singularity, "singularity"),
+        ]
+        .into_iter()
+        .filter_map(|(on, name)| on.then_some(name))
+        .collect();
         let title = format!(
-            "task {}: {} in {} cycles, events {:?}",
+            "task {}: {} after {} cycles; events: {}",
             record.task_index,
             if record.success {
                 "reached"
@@ -139,7 +149,11 @@ pub fn write_trajectory_picture(
                 "not reached"
             },
             record.cycles,
-            record.events
+            if kinds.is_empty() {
+                "none".to_string()
+            } else {
+                kinds.join(", ")
+            }
         );
         let root = root.titled(&title, ("sans-serif", 18))?;
         let views = root.split_evenly((1, 2));
@@ -148,10 +162,11 @@ pub fn write_trajectory_picture(
             .iter()
             .zip([("top view (x–y)", [0usize, 1]), ("side view (x–z)", [0, 2])])
         {
+            // The arms reach 0.8 m around shoulders at y = ±0.25, z = 1.0.
             let ranges = if axes[1] == 1 {
-                (-0.4..1.0, -0.8..0.8)
+                (-0.9..0.9, -0.9..0.9)
             } else {
-                (-0.4..1.0, 0.2..1.8)
+                (-0.9..0.9, 0.1..1.9)
             };
             let mut chart = ChartBuilder::on(view)
                 .caption(name, ("sans-serif", 16))
