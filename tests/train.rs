@@ -205,3 +205,57 @@ fn a_nan_loss_stops_training_and_keeps_the_last_checkpoint() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Stops the process-like run abruptly (a panic) at a step between checkpoints.
+struct CrashAt(u64);
+
+impl TrainHooks for CrashAt {
+    fn before_updates(&mut self, step: u64, _agents: &mut DualAgents) {
+        assert!(step < self.0, "simulated crash at step {step}");
+    }
+}
+
+#[test]
+fn resuming_after_a_crash_between_checkpoints_equals_an_uninterrupted_run() {
+    let config = smoke();
+    let whole = fresh_dir("crash-whole");
+    train(
+        &config,
+        &options(&whole, false),
+        &mut dual_arm_sac::train::NoHooks,
+    )
+    .unwrap();
+
+    let crashed = fresh_dir("crash-split");
+    // Checkpoint at 150; metric rows up to 250 are on disk when the run dies at 254.
+    let crash = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        train(&config, &options(&crashed, false), &mut CrashAt(254))
+    }));
+    assert!(crash.is_err(), "the hook must stop the run");
+    let rows_before = read_metrics(&crashed.join("metrics.csv")).unwrap();
+    assert_eq!(rows_before.last().unwrap().step, 250);
+    train(
+        &config,
+        &options(&crashed, true),
+        &mut dual_arm_sac::train::NoHooks,
+    )
+    .unwrap();
+
+    let (a, b) = (
+        read_metrics(&whole.join("metrics.csv")).unwrap(),
+        read_metrics(&crashed.join("metrics.csv")).unwrap(),
+    );
+    assert!(
+        deterministic(&a) == deterministic(&b),
+        "metrics differ after the crash and resume"
+    );
+    assert_eq!(
+        std::fs::read_to_string(whole.join("rounds.csv")).unwrap(),
+        std::fs::read_to_string(crashed.join("rounds.csv")).unwrap()
+    );
+    let (ca, _) = checkpoint::load(&whole.join("checkpoint"), &config.sac).unwrap();
+    let (cb, _) = checkpoint::load(&crashed.join("checkpoint"), &config.sac).unwrap();
+    assert!(ca.right.weights() == cb.right.weights() && ca.left.weights() == cb.left.weights());
+    std::fs::remove_dir_all(&whole).unwrap();
+    std::fs::remove_dir_all(&crashed).unwrap();
+}

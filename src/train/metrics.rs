@@ -276,6 +276,30 @@ pub fn read_metrics(path: &Path) -> std::io::Result<Vec<IntervalRow>> {
     Ok(rows)
 }
 
+/// Keeps the header and the rows of a `metrics.csv` / `rounds.csv` whose first column (the step)
+/// is at most `step`; rewrites the file atomically. A missing file is left missing.
+pub fn truncate_after_step(path: &Path, step: u64) -> std::io::Result<()> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(e),
+    };
+    let mut kept = String::with_capacity(text.len());
+    for (i, line) in text.lines().enumerate() {
+        let row_step = line.split(',').next().and_then(|s| s.parse::<u64>().ok());
+        if i == 0 || row_step.is_some_and(|s| s <= step) {
+            kept.push_str(line);
+            kept.push('\n');
+        }
+    }
+    if kept.len() == text.len() {
+        return Ok(());
+    }
+    let tmp = path.with_extension("csv.tmp");
+    std::fs::write(&tmp, kept)?;
+    std::fs::rename(&tmp, path)
+}
+
 /// The CSV header of `rounds.csv`.
 pub const ROUNDS_HEADER: &str = "step,env,cycles,success,right_self_collision,right_joint_limit,right_reach,right_singularity,left_self_collision,left_joint_limit,left_reach,left_singularity,right_reward_sum,left_reward_sum";
 
@@ -418,6 +442,18 @@ mod tests {
         assert_eq!(r.joint_limit, 0.5);
         assert_eq!(r.singularity, 0.25);
         assert_eq!(r.reach, 0.0);
+    }
+
+    #[test]
+    fn rows_after_the_checkpoint_step_are_dropped_on_resume() {
+        let path = std::env::temp_dir().join(format!("metrics-trunc-{}.csv", std::process::id()));
+        std::fs::write(&path, "step,x\n100,a\n200,b\n300,c\n").unwrap();
+        truncate_after_step(&path, 200).unwrap();
+        assert_eq!(
+            std::fs::read_to_string(&path).unwrap(),
+            "step,x\n100,a\n200,b\n"
+        );
+        std::fs::remove_file(&path).unwrap();
     }
 
     #[test]

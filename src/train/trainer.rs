@@ -207,6 +207,14 @@ pub fn train(
         (agents, state)
     };
 
+    if options.resume {
+        // Rows written after the checkpoint (a run killed between checkpoints) would be written
+        // again by the resumed run: drop them.
+        for name in ["metrics.csv", "rounds.csv"] {
+            super::metrics::truncate_after_step(&run_dir.join(name), state.step)
+                .map_err(io_error(run_dir))?;
+        }
+    }
     let mut log = MetricsLog::open(
         run_dir,
         t.recent_rounds,
