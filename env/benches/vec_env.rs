@@ -1,5 +1,6 @@
 //! Criterion bench `vec_env/4`: four environments stepped together with random actions, on a
-//! rayon pool of 1 and of 2 threads (the ratio is the parallel speed-up).
+//! rayon pool of 1 and of 2 threads (the ratio is the parallel speed-up), in kinematic and in
+//! dynamic mode, beside `sequential/4`: the same four kinematic envs stepped in a plain loop.
 
 use std::hint::black_box;
 use std::path::Path;
@@ -7,7 +8,9 @@ use std::sync::Arc;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use dual_arm_env::DualArmRobot;
-use dual_arm_env::config::EnvConfig;
+use dual_arm_env::config::{EnvConfig, SimMode};
+use dual_arm_env::curriculum::Curriculum;
+use dual_arm_env::env::DualArmEnv;
 use dual_arm_env::vec_env::VecEnv;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -28,7 +31,12 @@ fn vec_env(c: &mut Criterion) {
         })
         .collect();
     let mut group = c.benchmark_group("vec_env");
-    for threads in [1, 2] {
+    for (mode, threads) in [
+        (SimMode::Kinematic, 1),
+        (SimMode::Kinematic, 2),
+        (SimMode::Dynamic, 1),
+        (SimMode::Dynamic, 2),
+    ] {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
@@ -36,13 +44,18 @@ fn vec_env(c: &mut Criterion) {
         let config = EnvConfig {
             num_envs: 4,
             max_steps: 250,
+            mode,
             ..EnvConfig::default()
         };
         let mut venv = pool
             .install(|| VecEnv::new(Arc::clone(&robot), &config, 4))
             .expect("envs build");
         let mut i = 0;
-        group.bench_function(format!("4/{threads}-thread"), |b| {
+        let name = match mode {
+            SimMode::Kinematic => format!("4/{threads}-thread"),
+            SimMode::Dynamic => format!("4-dynamic/{threads}-thread"),
+        };
+        group.bench_function(name, |b| {
             b.iter(|| {
                 i = (i + 1) & 255;
                 pool.install(|| {
@@ -52,6 +65,26 @@ fn vec_env(c: &mut Criterion) {
             })
         });
     }
+    let config = EnvConfig {
+        max_steps: 250,
+        ..EnvConfig::default()
+    };
+    let curriculum = Curriculum::new(config.curriculum);
+    let mut envs: Vec<DualArmEnv> = (0..4)
+        .map(|i| DualArmEnv::new(Arc::clone(&robot), &config, i, 0.5).expect("env builds"))
+        .collect();
+    let mut i = 0;
+    group.bench_function("sequential/4", |b| {
+        b.iter(|| {
+            i = (i + 1) & 255;
+            for (env, a) in envs.iter_mut().zip(&actions[i]) {
+                let r = env.step(black_box(a), &curriculum).expect("step runs");
+                if r.round_ended {
+                    env.reset(0.5).expect("task samples");
+                }
+            }
+        })
+    });
     group.finish();
 }
 
