@@ -364,36 +364,33 @@ pub fn train(
             interval_start = (now, state.step, updates);
         }
 
-        if state.step % t.checkpoint_every == 0 {
-            write_checkpoint(
-                &checkpoint_dir,
+        // The last checkpoint is written after the loop, whatever ended it.
+        if state.step % t.checkpoint_every == 0 && state.step < t.total_steps {
+            persist(
+                &run_dir,
                 &agents,
                 &mut state,
                 &venv,
-                &log,
+                &mut log,
+                &mut events,
+                &history,
                 &config_toml,
-                wall_before,
-                session_start,
+                (wall_before, session_start),
             )?;
-            log.flush().map_err(io_error(run_dir))?;
-            events.flush().map_err(io_error(run_dir))?;
-            write_learning_curves(&run_dir.join(PLOT_FILE), &history)?;
         }
     }
 
-    write_checkpoint(
-        &checkpoint_dir,
+    persist(
+        &run_dir,
         &agents,
         &mut state,
         &venv,
-        &log,
+        &mut log,
+        &mut events,
+        &history,
         &config_toml,
-        wall_before,
-        session_start,
+        (wall_before, session_start),
     )?;
-    log.flush().map_err(io_error(run_dir))?;
-    events.flush().map_err(io_error(run_dir))?;
-    write_learning_curves(&run_dir.join(PLOT_FILE), &history)?;
     bar.finish_and_clear();
     Ok(TrainSummary {
         steps: state.step,
@@ -453,6 +450,35 @@ fn record_step(
             reward_sum: progress.reward_sum,
         })?;
     }
+    Ok(())
+}
+
+/// Checkpoint, flushed logs and the learning-curve plot: everything a run leaves on disk.
+#[allow(clippy::too_many_arguments)]
+fn persist(
+    run_dir: &Path,
+    agents: &DualAgents,
+    state: &mut LoopState,
+    venv: &VecEnv,
+    log: &mut MetricsLog,
+    events: &mut EventWriter,
+    history: &[IntervalRow],
+    config_toml: &str,
+    (wall_before, session_start): (f64, Instant),
+) -> Result<(), TrainError> {
+    write_checkpoint(
+        &run_dir.join(CHECKPOINT_DIR),
+        agents,
+        state,
+        venv,
+        log,
+        config_toml,
+        wall_before,
+        session_start,
+    )?;
+    log.flush().map_err(io_error(run_dir))?;
+    events.flush().map_err(io_error(run_dir))?;
+    write_learning_curves(&run_dir.join(PLOT_FILE), history)?;
     Ok(())
 }
 
