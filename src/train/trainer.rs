@@ -367,7 +367,7 @@ pub fn train(
         // The last checkpoint is written after the loop, whatever ended it.
         if state.step % t.checkpoint_every == 0 && state.step < t.total_steps {
             persist(
-                &run_dir,
+                run_dir,
                 &agents,
                 &mut state,
                 &venv,
@@ -381,7 +381,7 @@ pub fn train(
     }
 
     persist(
-        &run_dir,
+        run_dir,
         &agents,
         &mut state,
         &venv,
