@@ -1,6 +1,7 @@
 //! Criterion bench `vec_env/4`: four environments stepped together with random actions, on a
-//! rayon pool of 1 and of 2 threads (the ratio is the parallel speed-up), in kinematic and in
-//! dynamic mode, beside `sequential/4`: the same four kinematic envs stepped in a plain loop.
+//! rayon pool of 1 and of 2 threads (the ratio is the parallel speed-up), in kinematic mode with
+//! rayon forced on (`parallel = "always"`) and with the default (`auto`: a plain loop there), and
+//! in dynamic mode (rayon); beside `sequential/4`: four kinematic envs stepped by hand.
 
 use std::hint::black_box;
 use std::path::Path;
@@ -8,7 +9,7 @@ use std::sync::Arc;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use dual_arm_env::DualArmRobot;
-use dual_arm_env::config::{EnvConfig, SimMode};
+use dual_arm_env::config::{EnvConfig, Parallelism, SimMode};
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::DualArmEnv;
 use dual_arm_env::vec_env::VecEnv;
@@ -31,11 +32,12 @@ fn vec_env(c: &mut Criterion) {
         })
         .collect();
     let mut group = c.benchmark_group("vec_env");
-    for (mode, threads) in [
-        (SimMode::Kinematic, 1),
-        (SimMode::Kinematic, 2),
-        (SimMode::Dynamic, 1),
-        (SimMode::Dynamic, 2),
+    for (mode, parallel, threads) in [
+        (SimMode::Kinematic, Parallelism::Always, 1),
+        (SimMode::Kinematic, Parallelism::Always, 2),
+        (SimMode::Kinematic, Parallelism::Auto, 2),
+        (SimMode::Dynamic, Parallelism::Auto, 1),
+        (SimMode::Dynamic, Parallelism::Auto, 2),
     ] {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -45,15 +47,17 @@ fn vec_env(c: &mut Criterion) {
             num_envs: 4,
             max_steps: 250,
             mode,
+            parallel,
             ..EnvConfig::default()
         };
         let mut venv = pool
             .install(|| VecEnv::new(Arc::clone(&robot), &config, 4))
             .expect("envs build");
         let mut i = 0;
-        let name = match mode {
-            SimMode::Kinematic => format!("4/{threads}-thread"),
-            SimMode::Dynamic => format!("4-dynamic/{threads}-thread"),
+        let name = match (mode, parallel) {
+            (SimMode::Kinematic, Parallelism::Auto) => "4/auto".to_string(),
+            (SimMode::Kinematic, _) => format!("4/{threads}-thread"),
+            (SimMode::Dynamic, _) => format!("4-dynamic/{threads}-thread"),
         };
         group.bench_function(name, |b| {
             b.iter(|| {

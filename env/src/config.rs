@@ -15,6 +15,20 @@ pub enum SimMode {
     Dynamic,
 }
 
+/// How `VecEnv` spreads its environments over threads.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Parallelism {
+    /// Rayon in `dynamic` mode, a plain loop in `kinematic` mode, where one step (≈ 4 µs) costs
+    /// less than handing work to another thread (measured: README, speed table).
+    #[default]
+    Auto,
+    /// Always one rayon task per environment.
+    Always,
+    /// Always a plain loop on the calling thread.
+    Never,
+}
+
 /// Which task sampler starts each round.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -222,6 +236,9 @@ pub struct EnvConfig {
     pub mode: SimMode,
     /// Parallel environments, each with its own seed and buffer (default: 4).
     pub num_envs: usize,
+    /// Threads for the environments: auto, always or never (default: auto). Results are the same
+    /// either way; only the speed differs.
+    pub parallel: Parallelism,
     /// Observation groups switched on (default: all).
     pub observation: ObservationGroups,
     /// Reward switches (default: paper).
@@ -247,6 +264,7 @@ impl Default for EnvConfig {
             scenario: Scenario::Random,
             mode: SimMode::Kinematic,
             num_envs: 4,
+            parallel: Parallelism::Auto,
             observation: ObservationGroups::default(),
             reward: RewardConfig::default(),
             curriculum: CurriculumConfig::default(),

@@ -1,13 +1,14 @@
 //! `VecEnv`: N dual-arm environments stepped in parallel with rayon (§II-D-2), each with its own
 //! seed, sharing one curriculum. Results do not depend on the number of threads: every
 //! environment owns its RNG, and the curriculum advances after the parallel step, in
-//! environment order.
+//! environment order. In kinematic mode a step is so cheap (≈ 4 µs) that waking another thread
+//! costs more than it saves, so by default (`parallel = "auto"`) only dynamic mode uses rayon.
 
 use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use crate::config::EnvConfig;
+use crate::config::{EnvConfig, Parallelism, SimMode};
 use crate::curriculum::Curriculum;
 use crate::env::{DualArmEnv, EnvError, StepResult};
 use crate::robot::DualArmRobot;
@@ -26,6 +27,7 @@ pub struct VecEnv {
     envs: Vec<DualArmEnv>,
     curriculum: Curriculum,
     results: Vec<Option<StepResult>>,
+    parallel: bool,
 }
 
 impl VecEnv {
@@ -44,10 +46,16 @@ impl VecEnv {
             })
             .collect::<Result<Vec<_>, _>>()?;
         let results = vec![None; envs.len()];
+        let parallel = match config.parallel {
+            Parallelism::Auto => config.mode == SimMode::Dynamic,
+            Parallelism::Always => true,
+            Parallelism::Never => false,
+        };
         Ok(Self {
             envs,
             curriculum,
             results,
+            parallel,
         })
     }
 
@@ -59,6 +67,11 @@ impl VecEnv {
     /// Whether there are no environments.
     pub fn is_empty(&self) -> bool {
         self.envs.is_empty()
+    }
+
+    /// Whether `step` spreads the environments over rayon's threads.
+    pub fn is_parallel(&self) -> bool {
+        self.parallel
     }
 
     /// The environments.
@@ -92,25 +105,47 @@ impl VecEnv {
             "one action pair per environment"
         );
         let curriculum = self.curriculum;
-        self.envs
-            .par_iter_mut()
-            .zip(self.results.par_iter_mut())
-            .zip(actions.par_iter())
-            .try_for_each(|((env, slot), a)| -> Result<(), EnvError> {
-                *slot = Some(env.step(a, &curriculum)?);
-                Ok(())
-            })?;
+        let step_one = |((env, slot), a): (
+            (&mut DualArmEnv, &mut Option<StepResult>),
+            &[[f32; 8]; 2],
+        )|
+         -> Result<(), EnvError> {
+            *slot = Some(env.step(a, &curriculum)?);
+            Ok(())
+        };
+        if self.parallel {
+            self.envs
+                .par_iter_mut()
+                .zip(self.results.par_iter_mut())
+                .zip(actions.par_iter())
+                .try_for_each(step_one)?;
+        } else {
+            self.envs
+                .iter_mut()
+                .zip(self.results.iter_mut())
+                .zip(actions.iter())
+                .try_for_each(step_one)?;
+        }
         for r in self.results.iter().flatten() {
             if r.round_succeeded {
                 self.curriculum.advance();
             }
         }
         let range = self.curriculum.range;
-        self.envs
-            .par_iter_mut()
-            .zip(self.results.par_iter())
-            .filter(|(_, r)| r.as_ref().is_some_and(|r| r.round_ended))
-            .try_for_each(|(env, _)| env.reset(range))?;
+        let ended = |r: &Option<StepResult>| r.as_ref().is_some_and(|r| r.round_ended);
+        if self.parallel {
+            self.envs
+                .par_iter_mut()
+                .zip(self.results.par_iter())
+                .filter(|(_, r)| ended(r))
+                .try_for_each(|(env, _)| env.reset(range))?;
+        } else {
+            self.envs
+                .iter_mut()
+                .zip(self.results.iter())
+                .filter(|(_, r)| ended(r))
+                .try_for_each(|(env, _)| env.reset(range))?;
+        }
         Ok(&self.results)
     }
 }

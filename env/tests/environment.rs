@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use dual_arm_env::collision::{PairDistances, segment_distance_m};
-use dual_arm_env::config::{EnvConfig, Scenario};
+use dual_arm_env::config::{EnvConfig, Parallelism, Scenario, SimMode};
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::{DualArmEnv, StepResult};
 use dual_arm_env::observation::ObservationSpec;
@@ -352,7 +352,12 @@ fn observations_are_finite_and_within_their_documented_bounds() {
     }
 }
 
-fn trajectory(threads: usize) -> Vec<(Vec<f32>, f32, f32)> {
+fn trajectory(
+    threads: usize,
+    mode: SimMode,
+    parallel: Parallelism,
+    steps: usize,
+) -> Vec<(Vec<f32>, f32, f32)> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -361,12 +366,19 @@ fn trajectory(threads: usize) -> Vec<(Vec<f32>, f32, f32)> {
         let robot = robot();
         let config = EnvConfig {
             max_steps: 60,
+            mode,
+            parallel,
             ..EnvConfig::default()
         };
         let mut venv = VecEnv::new(robot, &config, 1234).unwrap();
+        assert_eq!(
+            venv.is_parallel(),
+            parallel == Parallelism::Always
+                || (parallel == Parallelism::Auto && mode == SimMode::Dynamic)
+        );
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         let mut out = Vec::new();
-        for _ in 0..300 {
+        for _ in 0..steps {
             let actions: Vec<[[f32; 8]; 2]> = (0..venv.len())
                 .map(|_| {
                     [
@@ -386,11 +398,22 @@ fn trajectory(threads: usize) -> Vec<(Vec<f32>, f32, f32)> {
 
 #[test]
 fn same_seed_gives_identical_trajectories_with_one_and_two_threads() {
-    let one = trajectory(1);
-    let two = trajectory(2);
+    // Kinematic: rayon on 1 and 2 threads and the plain loop agree.
+    let one = trajectory(1, SimMode::Kinematic, Parallelism::Always, 300);
+    let two = trajectory(2, SimMode::Kinematic, Parallelism::Always, 300);
+    let plain = trajectory(2, SimMode::Kinematic, Parallelism::Never, 300);
     assert_eq!(one.len(), two.len());
     assert!(one.len() > 1000, "{} steps recorded", one.len());
     assert!(one == two, "trajectories differ between 1 and 2 threads");
+    assert!(one == plain, "rayon and the plain loop differ");
+    // Dynamic mode (rayon by default): 1 and 2 threads agree, rounds end and reset in between.
+    let one = trajectory(1, SimMode::Dynamic, Parallelism::Auto, 80);
+    let two = trajectory(2, SimMode::Dynamic, Parallelism::Auto, 80);
+    assert!(one.len() > 300, "{} steps recorded", one.len());
+    assert!(
+        one == two,
+        "dynamic trajectories differ between 1 and 2 threads"
+    );
 }
 
 fn rapier_checked_pair_is_free(
