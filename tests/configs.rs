@@ -103,6 +103,14 @@ fn broken_configs_fail_naming_the_file_and_the_key() {
             "tau",
         ),
         (
+            "bad-guide.toml",
+            smoke.replace(
+                "recent_rounds = 20",
+                "recent_rounds = 20\nguide = { share = 1.5, until_step = 100 }",
+            ),
+            "train.guide.share",
+        ),
+        (
             "missing-urdf.toml",
             smoke.replace(&role_map.display().to_string(), "/nonexistent/robot.toml"),
             "role_map",

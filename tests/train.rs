@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 use dual_arm_sac::sac::{Agent, DualAgents, ReplaySet};
 use dual_arm_sac::train::metrics::{IntervalRow, read_metrics};
 use dual_arm_sac::train::tensorboard::read_scalars;
-use dual_arm_sac::train::{TrainConfig, TrainError, TrainHooks, TrainOptions, checkpoint, train};
+use dual_arm_sac::train::{
+    GuideConfig, TrainConfig, TrainError, TrainHooks, TrainOptions, checkpoint, train,
+};
 
 fn smoke() -> TrainConfig {
     TrainConfig::load(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("configs/smoke.toml"))
@@ -100,9 +102,21 @@ fn deterministic(rows: &[IntervalRow]) -> Vec<IntervalRow> {
         .collect()
 }
 
+/// The smoke config with half of the rounds guided (the share falling to 0 at the last step), so
+/// that resume also covers the guide's state.
+fn smoke_guided() -> TrainConfig {
+    let mut config = smoke();
+    config.train.guide = GuideConfig {
+        share: 0.8,
+        until_step: config.train.total_steps,
+        noise: 0.2,
+    };
+    config
+}
+
 #[test]
 fn resuming_equals_an_uninterrupted_run() {
-    let config = smoke();
+    let config = smoke_guided();
     let whole = fresh_dir("whole");
     train(
         &config,
@@ -150,12 +164,63 @@ fn resuming_equals_an_uninterrupted_run() {
     );
     assert_eq!(ma.len(), mb.len());
     assert!(deterministic(&ma) == deterministic(&mb), "metrics differ");
+    let rounds = std::fs::read_to_string(whole.join("rounds.csv")).unwrap();
     assert_eq!(
-        std::fs::read_to_string(whole.join("rounds.csv")).unwrap(),
+        rounds,
         std::fs::read_to_string(split.join("rounds.csv")).unwrap()
+    );
+    // Both kinds of round happened, so both paths were resumed.
+    let guided: Vec<bool> = rounds.lines().skip(1).map(|l| l.ends_with(",1")).collect();
+    assert!(
+        guided.iter().any(|g| *g) && guided.iter().any(|g| !*g),
+        "{guided:?}"
     );
     std::fs::remove_dir_all(&whole).unwrap();
     std::fs::remove_dir_all(&split).unwrap();
+}
+
+#[test]
+fn guided_rounds_reach_targets_but_leave_the_curriculum_and_the_rates_alone() {
+    // Every round guided, long enough for the guide to arrive: successes appear in rounds.csv,
+    // yet the curriculum stays at its start and the policies' success rate has no rounds.
+    let mut config = smoke();
+    config.env.max_steps = 1000;
+    config.train.total_steps = 1200;
+    config.train.warmup_steps = 1200;
+    config.train.log_every = 1200;
+    config.train.checkpoint_every = 1200;
+    config.train.guide = GuideConfig {
+        share: 1.0,
+        until_step: 1_000_000,
+        noise: 0.1,
+    };
+    let dir = fresh_dir("guided");
+    let summary = train(
+        &config,
+        &options(&dir, false),
+        &mut dual_arm_sac::train::NoHooks,
+    )
+    .unwrap();
+    let rounds = std::fs::read_to_string(dir.join("rounds.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = rounds
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert!(rows.iter().all(|r| r[16] == "1"), "every round guided");
+    let successes = rows.iter().filter(|r| r[3] == "1").count();
+    assert!(
+        successes >= 2,
+        "{successes} of {} guided rounds reached",
+        rows.len()
+    );
+    let (_, state) = checkpoint::load(&dir.join("checkpoint"), &config.sac).unwrap();
+    assert_eq!(
+        state.curriculum,
+        dual_arm_env::curriculum::Curriculum::new(config.env.curriculum)
+    );
+    assert_eq!(summary.last.recent.rounds, 0);
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// Turns one value-network weight of the right agent into NaN at a given step.

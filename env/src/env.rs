@@ -140,6 +140,12 @@ pub enum EnvError {
         /// The joint targets as given (rad).
         joints: [f64; 7],
     },
+    /// A target pose (or its θ_tar) contained NaN or infinity.
+    #[error("{side:?} arm target is not finite")]
+    NonFiniteTarget {
+        /// Which arm.
+        side: ArmSide,
+    },
     /// The environment was stepped after its round ended without a reset.
     #[error("step after the round ended: call reset first")]
     RoundOver,
@@ -157,6 +163,8 @@ struct ArmState {
     target_quat: [f64; 4],
     /// IK joints at the target with φ = 0 (θ_tar).
     target_joints_phi0: [f64; 7],
+    /// The task's target joints (θ_tar where none were drawn: deployment, old snapshots).
+    target_joints: [f64; 7],
     reached: bool,
 }
 
@@ -192,11 +200,8 @@ impl ArmState {
     ) -> Self {
         let fk = arm.fk(start);
         let target_quat = continuous_sign(quat_array(&target_tool.rotation), None);
-        // θ_tar: the φ = 0 solution nearest the drawn target joints; where φ = 0 has no solution the
-        // drawn joints stand in (documented in the observation spec).
-        let target_joints_phi0 = arm
-            .ik(&target_tool, 0.0, target_joints)
-            .unwrap_or(*target_joints);
+        // θ_tar: the φ = 0 solution nearest the drawn target joints.
+        let target_joints_phi0 = target_joints_phi0(arm, &target_tool, target_joints);
         Self {
             joints: *start,
             fk,
@@ -205,6 +210,7 @@ impl ArmState {
             target_tool,
             target_quat,
             target_joints_phi0,
+            target_joints: *target_joints,
             reached: false,
         }
     }
@@ -223,6 +229,35 @@ impl ArmState {
     fn quat_error(&self) -> f64 {
         quat_distance(&self.quat, &self.target_quat)
     }
+
+    /// Within the curriculum's tolerances of the target ("reached").
+    fn within_tolerances(&self, curriculum: &Curriculum) -> bool {
+        self.pos_error_m() < curriculum.pos_tolerance_m
+            && self.quat_error() < curriculum.quat_tolerance
+    }
+}
+
+/// θ_tar of Table 3: the IK joints at `target_tool` with arm angle φ = 0, the solution nearest
+/// `near_rad`; where φ = 0 has no solution, `near_rad` stands in (documented in the observation
+/// spec). Training passes the drawn target joints as `near_rad`; allocates nothing.
+pub fn target_joints_phi0(
+    arm: &ArmModel,
+    target_tool: &Isometry3<f64>,
+    near_rad: &[f64; 7],
+) -> [f64; 7] {
+    arm.ik(target_tool, 0.0, near_rad).unwrap_or(*near_rad)
+}
+
+/// One arm as measured on a robot, with its target: the input of
+/// [`DualArmEnv::set_measured_state`] (deployment, where no task is drawn).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeasuredArm {
+    /// Measured joints (rad).
+    pub joints_rad: [f64; 7],
+    /// Target tool pose (world frame).
+    pub target_tool: Isometry3<f64>,
+    /// θ_tar (rad), e.g. from [`target_joints_phi0`].
+    pub target_joints_phi0: [f64; 7],
 }
 
 /// One arm's part of an [`EnvSnapshot`].
@@ -238,6 +273,9 @@ pub struct ArmSnapshot {
     pub target_quat: [f64; 4],
     /// θ_tar (rad).
     pub target_joints_phi0: [f64; 7],
+    /// The task's target joints (rad); absent in snapshots written before it existed.
+    #[serde(default)]
+    pub target_joints: Option<[f64; 7]>,
     /// Reached in this round.
     pub reached: bool,
 }
@@ -379,6 +417,22 @@ impl DualArmEnv {
     /// The target tool pose of one arm in this round.
     pub fn target_tool(&self, side: ArmSide) -> Isometry3<f64> {
         self.arms[index(side)].target_tool
+    }
+
+    /// The round's target joints of one arm (rad): drawn with the task in training and
+    /// evaluation, θ_tar after [`Self::set_measured_state`].
+    pub fn target_joints(&self, side: ArmSide) -> &[f64; 7] {
+        &self.arms[index(side)].target_joints
+    }
+
+    /// θ_tar of one arm (rad): the IK joints at the target with φ = 0, as observed.
+    pub fn target_joints_phi0(&self, side: ArmSide) -> &[f64; 7] {
+        &self.arms[index(side)].target_joints_phi0
+    }
+
+    /// Current arm angle φ of one arm (rad), as the next action adds to it.
+    pub fn arm_angle_rad(&self, side: ArmSide) -> f64 {
+        self.arms[index(side)].arm_angle_rad
     }
 
     /// Tool position error of one arm (m).
@@ -651,7 +705,6 @@ impl DualArmEnv {
         }
         self.cycle_in_round += 1;
 
-        let (pos_tol, quat_tol) = (curriculum.pos_tolerance_m, curriculum.quat_tolerance);
         let mut terminated = [false; 2];
         let mut dense = [DenseReward::default(); 2];
         let mut rewards = [0.0f32; 2];
@@ -670,7 +723,7 @@ impl DualArmEnv {
             } else {
                 dense[i].total as f32
             };
-            if active[i] && s.pos_error_m() < pos_tol && s.quat_error() < quat_tol {
+            if active[i] && s.within_tolerances(curriculum) {
                 terminated[i] = true;
             }
         }
@@ -701,6 +754,72 @@ impl DualArmEnv {
             round_succeeded: succeeded,
             cycle_in_round: self.cycle_in_round,
         })
+    }
+
+    /// Sets both arms to measured joints and given targets, as a deployed planner does every
+    /// cycle, and starts a fresh round there: cycle counter 0, not over. An arm already within
+    /// the `curriculum` tolerances of its target counts as reached, so that the next
+    /// [`Self::step`] holds it exactly as training holds a reached arm; the flags are returned.
+    /// Observations (and the collision indices) are recomputed from the measured joints.
+    ///
+    /// `keep_quat_sign`: choose each tool quaternion's sign continuous with the previous state's
+    /// (as consecutive training cycles do); `false` starts with w ≥ 0 (as a new round does).
+    /// In `dynamic` mode the bodies restart at rest at the measured joints. Allocates nothing.
+    ///
+    /// # Errors
+    /// [`EnvError::NonFiniteJoints`] / [`EnvError::NonFiniteTarget`] for NaN or infinite input
+    /// (the environment is left unchanged).
+    pub fn set_measured_state(
+        &mut self,
+        arms: &[MeasuredArm; 2],
+        keep_quat_sign: bool,
+        curriculum: &Curriculum,
+    ) -> Result<[bool; 2], EnvError> {
+        for side in SIDES {
+            let m = &arms[index(side)];
+            if m.joints_rad.iter().any(|v| !v.is_finite()) {
+                return Err(EnvError::NonFiniteJoints {
+                    side,
+                    joints: m.joints_rad,
+                });
+            }
+            let t = &m.target_tool;
+            let finite = t.translation.vector.iter().all(|v| v.is_finite())
+                && t.rotation.coords.iter().all(|v| v.is_finite())
+                && m.target_joints_phi0.iter().all(|v| v.is_finite());
+            if !finite {
+                return Err(EnvError::NonFiniteTarget { side });
+            }
+        }
+        let mut reached = [false; 2];
+        for side in SIDES {
+            let i = index(side);
+            let m = &arms[i];
+            let arm = self.robot.arm(side);
+            let s = &mut self.arms[i];
+            let previous_quat = s.quat;
+            s.joints = m.joints_rad;
+            s.fk = arm.fk(&m.joints_rad);
+            s.quat = continuous_sign(
+                quat_array(&s.fk.tool.rotation),
+                keep_quat_sign.then_some(&previous_quat),
+            );
+            s.arm_angle_rad = arm.arm_angle(&m.joints_rad);
+            s.target_tool = m.target_tool;
+            s.target_quat = continuous_sign(quat_array(&m.target_tool.rotation), None);
+            s.target_joints_phi0 = m.target_joints_phi0;
+            s.target_joints = m.target_joints_phi0;
+            s.reached = s.within_tolerances(curriculum);
+            reached[i] = s.reached;
+        }
+        if let Some(world) = &mut self.world {
+            world.set_joints(&arms[0].joints_rad, &arms[1].joints_rad);
+        }
+        self.cycle_in_round = 0;
+        self.round_over = false;
+        self.tracking_error_rad = 0.0;
+        self.refresh_observations();
+        Ok(reached)
     }
 
     /// Recomputes both observations; returns both arms' collision indices.
@@ -747,6 +866,7 @@ impl DualArmEnv {
             target_position: s.target_tool.translation.vector.into(),
             target_quat: s.target_quat,
             target_joints_phi0: s.target_joints_phi0,
+            target_joints: Some(s.target_joints),
             reached: s.reached,
         };
         EnvSnapshot {
@@ -775,6 +895,7 @@ impl DualArmEnv {
             );
             s.target_quat = a.target_quat;
             s.target_joints_phi0 = a.target_joints_phi0;
+            s.target_joints = a.target_joints.unwrap_or(a.target_joints_phi0);
             s.reached = a.reached;
         }
         if let Some(world) = &mut self.world {

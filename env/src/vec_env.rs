@@ -28,6 +28,8 @@ pub struct VecEnv {
     curriculum: Curriculum,
     results: Vec<Option<StepResult>>,
     parallel: bool,
+    /// Whether each environment's successful rounds advance the curriculum.
+    advances: Vec<bool>,
 }
 
 impl VecEnv {
@@ -51,11 +53,13 @@ impl VecEnv {
             Parallelism::Always => true,
             Parallelism::Never => false,
         };
+        let advances = vec![true; envs.len()];
         Ok(Self {
             envs,
             curriculum,
             results,
             parallel,
+            advances,
         })
     }
 
@@ -72,6 +76,12 @@ impl VecEnv {
     /// Whether `step` spreads the environments over rayon's threads.
     pub fn is_parallel(&self) -> bool {
         self.parallel
+    }
+
+    /// Whether environment `env`'s successful rounds advance the shared curriculum (default: all
+    /// do; the trainer excludes rounds driven by its guide rather than the policies).
+    pub fn set_advances_curriculum(&mut self, env: usize, advances: bool) {
+        self.advances[env] = advances;
     }
 
     /// The environments.
@@ -126,8 +136,8 @@ impl VecEnv {
                 .zip(actions.iter())
                 .try_for_each(step_one)?;
         }
-        for r in self.results.iter().flatten() {
-            if r.round_succeeded {
+        for (r, advances) in self.results.iter().zip(&self.advances) {
+            if *advances && r.as_ref().is_some_and(|r| r.round_succeeded) {
                 self.curriculum.advance();
             }
         }

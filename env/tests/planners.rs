@@ -9,11 +9,11 @@ use dual_arm_env::config::{EnvConfig, Scenario};
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::DualArmEnv;
 use dual_arm_env::planners::{
-    EpisodeOptions, JointLinear, Planner, RrtConfig, RrtConnect, WorkspaceLinear, plan_rrt_connect,
-    run_episode, sample_tasks,
+    Command, EpisodeOptions, JointLinear, Planner, RrtConfig, RrtConnect, SPEED_MARGIN,
+    WorkspaceLinear, joint_linear_action, plan_rrt_connect, run_episode, sample_tasks, sync_step,
 };
 use dual_arm_env::task::{ArmTask, Task, TaskSampler, fixed_tool_rotation, pair_in_collision};
-use dual_arm_env::{ArmModel, DualArmRobot};
+use dual_arm_env::{ArmModel, ArmSide, DualArmRobot};
 use nalgebra::{Isometry3, Point3, Translation3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -351,4 +351,109 @@ fn planners_are_named_as_on_the_command_line() {
     assert_eq!(JointLinear::default().name(), "joint-linear");
     assert_eq!(WorkspaceLinear.name(), "workspace-linear");
     assert_eq!(RrtConnect::default().name(), "rrt-connect");
+}
+
+/// The guide as a planner, to run it through the episode runner.
+struct Guide;
+
+impl Planner for Guide {
+    fn name(&self) -> &str {
+        "guide"
+    }
+    fn plan(&mut self, _env: &DualArmEnv, _task: &Task) -> bool {
+        true
+    }
+    fn command(&mut self, env: &DualArmEnv) -> Command {
+        Command::Actions([
+            joint_linear_action(env, ArmSide::Right),
+            joint_linear_action(env, ArmSide::Left),
+        ])
+    }
+}
+
+#[test]
+fn guide_action_replays_the_joint_linear_step_through_the_ik() {
+    let robot = robot();
+    let tasks = sample_tasks(&robot, &sampler(Scenario::Random), 0.5, 200, 12).unwrap();
+    let mut env = env(&robot);
+    let step = SPEED_MARGIN * EnvConfig::default().max_joint_step_rad();
+    let (mut exact, mut shrunk) = (0, 0);
+    // Every cycle of 40 rounds: far from the goal the step is shrunk, near it exact.
+    for task in &tasks[..40] {
+        env.start_round(*task);
+        while !env.round_over() {
+            let actions = [ArmSide::Right, ArmSide::Left].map(|s| joint_linear_action(&env, s));
+            let before = [ArmSide::Right, ArmSide::Left].map(|s| *env.joints(s));
+            let r = env.step(&actions, &curriculum()).unwrap();
+            for (i, (side, a)) in [ArmSide::Right, ArmSide::Left]
+                .into_iter()
+                .zip(&actions)
+                .enumerate()
+            {
+                assert!(a.iter().all(|v| v.is_finite() && v.abs() <= 1.0), "{a:?}");
+                if r.arm(side).events.any() || !r.arm(side).active {
+                    continue;
+                }
+                let phi0 = env.target_joints_phi0(side);
+                let goal = if robot.arm(side).within_limits(phi0) {
+                    phi0
+                } else {
+                    env.target_joints(side)
+                };
+                let line = sync_step(&before[i], goal, step);
+                let after = env.joints(side);
+                let largest = a.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+                if largest < 0.999 {
+                    // Unshrunk: the IK lands on the joint-linear step (f32 actions: ~1e-6 rad).
+                    exact += 1;
+                    for k in 0..7 {
+                        assert!((after[k] - line[k]).abs() < 1e-4, "{after:?} vs {line:?}");
+                    }
+                } else {
+                    // Shrunk: about a fraction of the step, along the joint line only to first order
+                    // (the tool, quaternion and arm angle are interpolated, not the joints); that
+                    // it still gets there is the next test.
+                    shrunk += 1;
+                    let full: f64 = (0..7)
+                        .map(|k| (line[k] - before[i][k]).powi(2))
+                        .sum::<f64>()
+                        .sqrt();
+                    let moved: f64 = (0..7)
+                        .map(|k| (after[k] - before[i][k]).powi(2))
+                        .sum::<f64>()
+                        .sqrt();
+                    assert!(moved < 1.1 * full, "moved {moved} of {full}");
+                }
+            }
+        }
+    }
+    assert!(
+        exact > 100 && shrunk > 100,
+        "exact {exact}, shrunk {shrunk}"
+    );
+}
+
+#[test]
+fn guide_reaches_most_training_targets_at_the_starting_tolerances() {
+    let robot = robot();
+    let tasks = sample_tasks(&robot, &sampler(Scenario::Random), 0.5, 100, 13).unwrap();
+    let mut env = env(&robot);
+    let start = Curriculum::new(EnvConfig::default().curriculum);
+    let mut reached = 0;
+    let mut success = 0;
+    for (i, task) in tasks.iter().enumerate() {
+        let r = run_episode(
+            &mut env,
+            task,
+            i,
+            &mut Guide,
+            &start,
+            EpisodeOptions::default(),
+        )
+        .unwrap();
+        reached += r.reached_cycle.iter().filter(|c| c.is_some()).count();
+        success += usize::from(r.success);
+    }
+    eprintln!("guide at S = 0.5, starting tolerances: {success}/100 rounds, {reached}/200 arms");
+    assert!(success >= 50, "{success}/100 rounds, {reached}/200 arms");
 }

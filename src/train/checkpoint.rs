@@ -28,6 +28,9 @@ pub struct RoundProgress {
     pub events: [dual_arm_env::env::Events; 2],
     /// Reward sums so far, per arm.
     pub reward_sum: [f64; 2],
+    /// Which arm has reached its target so far (absent in checkpoints written before it existed).
+    #[serde(default)]
+    pub reached: [bool; 2],
 }
 
 /// What the interval since the last metrics row has accumulated.
@@ -70,6 +73,10 @@ pub struct LoopState {
     pub recent_rounds: Vec<RoundRecord>,
     /// The current metrics interval.
     pub interval: IntervalProgress,
+    /// Whether each environment's round in progress is driven by the guide (absent in
+    /// checkpoints written before guided exploration existed: none is).
+    #[serde(default)]
+    pub guided: Vec<bool>,
 }
 
 /// A run checkpoint that cannot be written or read.
@@ -202,6 +209,8 @@ impl LoopState {
             rng_updates,
             recent_rounds: Vec::new(),
             interval: IntervalProgress::default(),
+            // Drawn by the trainer, which knows the guide's share.
+            guided: Vec::new(),
         }
     }
 }

@@ -31,6 +31,47 @@ pub struct TrainSection {
     pub log_every: u64,
     /// Completed rounds averaged in the "recent" success and event rates (default: 100).
     pub recent_rounds: usize,
+    /// Guided exploration by the joint-linear baseline (default: off).
+    pub guide: GuideConfig,
+}
+
+/// Guided exploration: a share of the rounds is driven by the joint-linear baseline (its next
+/// joint step written as a tool action, plus noise) instead of the policies. Its transitions go
+/// into the replay buffers like any others (off-policy data that reaches targets early, when the
+/// policies do not yet); guided rounds do not advance the curriculum and are left out of the
+/// success and event rates, which measure the policies. The share falls linearly to zero at
+/// `until_step`, so the end of a run is the policies' alone.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GuideConfig {
+    /// Share of rounds guided at the start, in [0, 1] (default: 0, off).
+    pub share: f64,
+    /// Vector step at which the share has fallen to 0 (default: 0: no guided rounds).
+    pub until_step: u64,
+    /// Half width of the uniform noise added to each guide action component, in [0, 1]
+    /// (default: 0.2).
+    pub noise: f64,
+}
+
+impl Default for GuideConfig {
+    fn default() -> Self {
+        Self {
+            share: 0.0,
+            until_step: 0,
+            noise: 0.2,
+        }
+    }
+}
+
+impl GuideConfig {
+    /// The share of rounds that start guided at vector step `step`.
+    pub fn share_at(&self, step: u64) -> f64 {
+        if step >= self.until_step {
+            0.0
+        } else {
+            self.share * (1.0 - step as f64 / self.until_step as f64)
+        }
+    }
 }
 
 impl Default for TrainSection {
@@ -44,6 +85,7 @@ impl Default for TrainSection {
             checkpoint_every: 20_000,
             log_every: 1_000,
             recent_rounds: 100,
+            guide: GuideConfig::default(),
         }
     }
 }
@@ -178,6 +220,11 @@ impl TrainConfig {
         }
         if t.recent_rounds == 0 {
             return Err("train.recent_rounds = 0: must be at least 1".to_string());
+        }
+        for (key, v) in [("share", t.guide.share), ("noise", t.guide.noise)] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(format!("train.guide.{key} = {v}: must be in [0, 1]"));
+            }
         }
         Ok(())
     }

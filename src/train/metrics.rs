@@ -26,6 +26,13 @@ pub struct RoundRecord {
     pub events: [Events; 2],
     /// Sum of each arm's rewards over its active cycles.
     pub reward_sum: [f64; 2],
+    /// Whether each arm reached its target (a round succeeds when both do; absent in
+    /// checkpoints written before it existed).
+    #[serde(default)]
+    pub reached: [bool; 2],
+    /// Driven by the guide, not the policies (`[train.guide]`).
+    #[serde(default)]
+    pub guided: bool,
 }
 
 /// Share of rounds with at least one event of each kind (either arm), and the success share.
@@ -301,7 +308,7 @@ pub fn truncate_after_step(path: &Path, step: u64) -> std::io::Result<()> {
 }
 
 /// The CSV header of `rounds.csv`.
-pub const ROUNDS_HEADER: &str = "step,env,cycles,success,right_self_collision,right_joint_limit,right_reach,right_singularity,left_self_collision,left_joint_limit,left_reach,left_singularity,right_reward_sum,left_reward_sum";
+pub const ROUNDS_HEADER: &str = "step,env,cycles,success,right_self_collision,right_joint_limit,right_reach,right_singularity,left_self_collision,left_joint_limit,left_reach,left_singularity,right_reward_sum,left_reward_sum,right_reached,left_reached,guided";
 
 fn round_csv(r: &RoundRecord) -> String {
     let b = |x: bool| u8::from(x).to_string();
@@ -315,7 +322,7 @@ fn round_csv(r: &RoundRecord) -> String {
         .join(",")
     };
     format!(
-        "{},{},{},{},{},{},{},{}",
+        "{},{},{},{},{},{},{},{},{},{},{}",
         r.step,
         r.env_index,
         r.cycles,
@@ -323,7 +330,10 @@ fn round_csv(r: &RoundRecord) -> String {
         e(&r.events[0]),
         e(&r.events[1]),
         r.reward_sum[0],
-        r.reward_sum[1]
+        r.reward_sum[1],
+        b(r.reached[0]),
+        b(r.reached[1]),
+        b(r.guided)
     )
 }
 
@@ -366,9 +376,12 @@ impl MetricsLog {
         })
     }
 
-    /// Records a finished round.
+    /// Records a finished round; guided rounds go to `rounds.csv` but not into the window.
     pub fn round(&mut self, record: RoundRecord) -> std::io::Result<()> {
         writeln!(self.rounds, "{}", round_csv(&record))?;
+        if record.guided {
+            return Ok(());
+        }
         if self.recent.len() == self.window {
             self.recent.pop_front();
         }
@@ -410,6 +423,8 @@ mod tests {
             success,
             events: [right, left],
             reward_sum: [0.0, 0.0],
+            reached: [success, success],
+            guided: false,
         }
     }
 

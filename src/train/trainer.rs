@@ -10,6 +10,7 @@ use std::time::Instant;
 
 use dual_arm_env::env::StepResult;
 use dual_arm_env::observation::ObservationSpec;
+use dual_arm_env::planners::joint_linear_action;
 use dual_arm_env::vec_env::VecEnv;
 use dual_arm_env::{ArmSide, DualArmRobot};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -17,7 +18,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::checkpoint::{self, IntervalProgress, LoopState, RunCheckpointError};
-use super::config::TrainConfig;
+use super::config::{GuideConfig, TrainConfig};
 use super::metrics::{IntervalRow, MetricsLog, RoundRecord};
 use super::plots::{PlotError, write_learning_curves};
 use super::tensorboard::EventWriter;
@@ -231,6 +232,16 @@ pub fn train(
 
     let dim = ObservationSpec::new(env_cfg.observation).dim();
     let n = venv.len();
+    let guide = t.guide;
+    if state.guided.len() != n {
+        // A fresh run, or a checkpoint from before guided exploration: draw the first rounds.
+        state.guided = (0..n)
+            .map(|_| draw_guided(&guide, state.step, &mut state.rng_actions))
+            .collect();
+    }
+    for (i, g) in state.guided.iter().enumerate() {
+        venv.set_advances_curriculum(i, !g);
+    }
     let mut buf = Buffers {
         obs: [vec![0.0; n * dim], vec![0.0; n * dim]],
         actions: [vec![0.0; n * 8], vec![0.0; n * 8]],
@@ -285,6 +296,18 @@ pub fn train(
                 );
             }
         }
+        for (i, env) in venv.envs().iter().enumerate() {
+            if !state.guided[i] {
+                continue;
+            }
+            for (a, side) in [ArmSide::Right, ArmSide::Left].into_iter().enumerate() {
+                let g = joint_linear_action(env, side);
+                for (k, v) in buf.actions[a][i * 8..(i + 1) * 8].iter_mut().enumerate() {
+                    let noise = guide.noise as f32 * state.rng_actions.random_range(-1.0..=1.0);
+                    *v = (g[k] + noise).clamp(-1.0, 1.0);
+                }
+            }
+        }
         for (i, pair) in buf.pairs.iter_mut().enumerate() {
             for (a, action) in pair.iter_mut().enumerate() {
                 action.copy_from_slice(&buf.actions[a][i * 8..(i + 1) * 8]);
@@ -294,8 +317,11 @@ pub fn train(
         state.step += 1;
         for (i, r) in results.iter().enumerate() {
             let Some(r) = r else { continue };
-            record_step(&mut agents, &mut state, &buf, i, dim, r, &mut log)
+            record_step(&mut agents, &mut state, &buf, i, dim, r, &guide, &mut log)
                 .map_err(io_error(run_dir))?;
+        }
+        for (i, g) in state.guided.iter().enumerate() {
+            venv.set_advances_curriculum(i, !g);
         }
 
         if !warm && state.step % t.update_every == 0 {
@@ -401,7 +427,16 @@ pub fn train(
     })
 }
 
-/// Stores the transitions of environment `i` and closes its round when it ended.
+/// Whether a round starting at vector step `step` is driven by the guide. Draws nothing while the
+/// guide is off, so that runs without it keep their exploration stream.
+fn draw_guided(guide: &GuideConfig, step: u64, rng: &mut ChaCha8Rng) -> bool {
+    let share = guide.share_at(step);
+    share > 0.0 && rng.random::<f64>() < share
+}
+
+/// Stores the transitions of environment `i` and closes its round when it ended (drawing whether
+/// the next one is guided).
+#[allow(clippy::too_many_arguments)]
 fn record_step(
     agents: &mut DualAgents,
     state: &mut LoopState,
@@ -409,6 +444,7 @@ fn record_step(
     i: usize,
     dim: usize,
     r: &StepResult,
+    guide: &GuideConfig,
     log: &mut MetricsLog,
 ) -> std::io::Result<()> {
     let progress = &mut state.rounds_in_progress[i];
@@ -417,6 +453,7 @@ fn record_step(
         .enumerate()
     {
         progress.events[a].merge(&step.events);
+        progress.reached[a] |= step.terminated;
         if !step.active {
             continue;
         }
@@ -448,7 +485,10 @@ fn record_step(
             success: r.round_succeeded,
             events: progress.events,
             reward_sum: progress.reward_sum,
+            reached: progress.reached,
+            guided: state.guided[i],
         })?;
+        state.guided[i] = draw_guided(guide, state.step, &mut state.rng_actions);
     }
     Ok(())
 }

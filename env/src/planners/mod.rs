@@ -3,6 +3,7 @@
 //! [`DualArmEnv`](crate::env::DualArmEnv)'s safety layer, and the seeded evaluation task lists.
 
 mod episode;
+mod guide;
 mod joint_linear;
 mod planner;
 mod rrt_connect;
@@ -10,7 +11,8 @@ mod task_list;
 mod workspace_linear;
 
 pub use episode::{EpisodeOptions, EpisodeRecord, EventCycles, run_episode};
-pub use joint_linear::JointLinear;
+pub use guide::joint_linear_action;
+pub use joint_linear::{JointLinear, SPEED_MARGIN};
 pub use planner::{Command, Planner, sync_step};
 pub use rrt_connect::{RrtConfig, RrtConnect, RrtPath, plan_rrt_connect};
 pub use task_list::{sample_tasks, scenario_seed};

@@ -1,0 +1,65 @@
+//! Guide actions for training (`[train.guide]`): the joint-linear baseline's next step written as a
+//! tool action in the agents' own action space, so that a classical planner can show the learner
+//! what reaching a target looks like (guided exploration: the guide's transitions are ordinary
+//! off-policy data). Joint-linear, not workspace-linear, because it is the baseline that reaches
+//! (84 % of Table 5 tasks against 1.6 %: straight tool lines run into joint limits).
+
+use super::joint_linear::SPEED_MARGIN;
+use super::planner::sync_step;
+use crate::env::DualArmEnv;
+use crate::robot::ArmSide;
+
+/// The tool action that moves `side` one joint-linear step toward its goal joints: θ_tar (the φ = 0
+/// solution the policies observe, so the guide's behaviour is a function of their observation)
+/// where it lies within the joint limits, the task's drawn target joints otherwise.
+///
+/// The step's tool displacement, quaternion change and arm-angle change are divided by the action
+/// scales; where a component would leave [-1, 1] the whole action is shrunk by the same factor, so
+/// the tool keeps the joint line's direction and only slows down (tool speed, not joint speed, is
+/// what the action space bounds). An arm at its target joints gets the zero action.
+pub fn joint_linear_action(env: &DualArmEnv, side: ArmSide) -> [f32; 8] {
+    let c = env.config();
+    let arm = env.robot().arm(side);
+    let current = env.joints(side);
+    let phi0 = env.target_joints_phi0(side);
+    let goal = if arm.limits().contains(phi0) {
+        phi0
+    } else {
+        env.target_joints(side)
+    };
+    let next = sync_step(current, goal, SPEED_MARGIN * c.max_joint_step_rad());
+    let now = env.arm_fk(side);
+    let then = arm.fk(&next);
+    let dp = then.tool.translation.vector - now.tool.translation.vector;
+    // The env continues `tool_quat`'s sign from cycle to cycle; the step's quaternion is taken in
+    // the same hemisphere so that the difference is the short way.
+    let q = env.tool_quat(side);
+    let r = then.tool.rotation;
+    let mut q_next = [r.w, r.i, r.j, r.k];
+    if q.iter().zip(&q_next).map(|(a, b)| a * b).sum::<f64>() < 0.0 {
+        q_next = q_next.map(|v| -v);
+    }
+    let dphi = wrap(arm.arm_angle(&next) - env.arm_angle_rad(side));
+    let mut a = [0.0f64; 8];
+    for k in 0..3 {
+        a[k] = dp[k] / c.action_pos_scale_m;
+    }
+    for k in 0..4 {
+        a[3 + k] = (q_next[k] - q[k]) / c.action_quat_scale;
+    }
+    a[7] = dphi / (std::f64::consts::PI * c.action_arm_angle_scale);
+    let largest = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let shrink = if largest > 1.0 { 1.0 / largest } else { 1.0 };
+    a.map(|v| (v * shrink) as f32)
+}
+
+/// `a` wrapped into (−π, π].
+fn wrap(a: f64) -> f64 {
+    let two_pi = std::f64::consts::TAU;
+    let w = a.rem_euclid(two_pi);
+    if w > std::f64::consts::PI {
+        w - two_pi
+    } else {
+        w
+    }
+}
