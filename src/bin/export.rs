@@ -1,0 +1,63 @@
+//! `export`: writes a self-contained deployment bundle of a training checkpoint (policy weights as
+//! safetensors, URDF + role map, manifest.json, optionally ONNX graphs), then loads it back as a
+//! `Planner` to check it.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::Parser;
+use dual_arm_sac::deploy::{ExportOptions, Planner, export_checkpoint};
+
+/// Export a checkpoint as a deployment bundle.
+#[derive(Parser, Debug)]
+#[command(version, about)]
+struct Args {
+    /// Run directory of `train` (or its checkpoint/ folder).
+    #[arg(long)]
+    checkpoint: PathBuf,
+    /// Bundle directory to write (replaced atomically if it is an older bundle).
+    #[arg(long)]
+    out: PathBuf,
+    /// Also write each arm's deterministic policy as ONNX (right.onnx, left.onnx).
+    #[arg(long)]
+    onnx: bool,
+}
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run() -> anyhow::Result<()> {
+    let args = Args::parse();
+    let manifest = export_checkpoint(
+        &args.checkpoint,
+        &args.out,
+        &ExportOptions { onnx: args.onnx },
+    )
+    .context("export failed")?;
+    Planner::load(&args.out).context("the written bundle does not load")?;
+    let p = &manifest.policy;
+    println!(
+        "bundle {} written: robot {:?}, {} observations, policy {} layers ({} → {}), {}{}",
+        args.out.display(),
+        manifest.robot.name,
+        manifest.observation.dim,
+        p.layers.len(),
+        p.layers.first().map_or(0, |l| l.d_input),
+        p.layers.last().map_or(0, |l| l.d_output),
+        p.right.weights,
+        if args.onnx {
+            ", right.onnx, left.onnx"
+        } else {
+            ""
+        },
+    );
+    Ok(())
+}
