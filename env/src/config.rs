@@ -29,6 +29,18 @@ pub enum Parallelism {
     Never,
 }
 
+/// What a tool action is added to before the IK (`env.action_base`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ActionBase {
+    /// The action is the move (the paper).
+    #[default]
+    None,
+    /// Residual actions: the policy's action is added to the joint-linear step toward θ_tar
+    /// (clamped into the limits), written as a tool action, and the sum clipped to [-1, 1].
+    JointLinear,
+}
+
 /// Which task sampler starts each round.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -239,6 +251,9 @@ pub struct EnvConfig {
     /// Threads for the environments: auto, always or never (default: auto). Results are the same
     /// either way; only the speed differs.
     pub parallel: Parallelism,
+    /// What tool actions are added to: `none` (the paper) or `joint-linear` (residual actions on
+    /// the joint-space baseline's step toward θ_tar) (default: none).
+    pub action_base: ActionBase,
     /// Observation groups switched on (default: all).
     pub observation: ObservationGroups,
     /// Reward switches (default: paper).
@@ -265,6 +280,7 @@ impl Default for EnvConfig {
             mode: SimMode::Kinematic,
             num_envs: 4,
             parallel: Parallelism::Auto,
+            action_base: ActionBase::None,
             observation: ObservationGroups::default(),
             reward: RewardConfig::default(),
             curriculum: CurriculumConfig::default(),

@@ -17,10 +17,11 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::collision::{CollisionHits, PairDistances, collision_indices};
-use crate::config::{EnvConfig, Scenario, SimMode};
+use crate::config::{ActionBase, EnvConfig, Scenario, SimMode};
 use crate::curriculum::Curriculum;
 use crate::kinematics::ArmFk;
 use crate::observation::{FULL_OBS_DIM, ObsInput, ObservationSpec};
+use crate::planners::base_action;
 use crate::reward::{DenseReward, dense_reward, quat_distance};
 use crate::robot::{ArmModel, ArmSide, DualArmRobot};
 use crate::task::{Task, TaskError, TaskSampler, arm_capsules};
@@ -521,7 +522,12 @@ impl DualArmEnv {
             events,
         };
         let c = &self.config;
-        let a = action.map(|v| f64::from(v).clamp(-1.0, 1.0));
+        let base = match c.action_base {
+            ActionBase::None => [0.0; 8],
+            ActionBase::JointLinear => base_action(self, side),
+        };
+        let a: [f64; 8] =
+            std::array::from_fn(|k| (f64::from(action[k]) + f64::from(base[k])).clamp(-1.0, 1.0));
         let position = state.fk.tool.translation.vector
             + Vector3::new(a[0], a[1], a[2]) * c.action_pos_scale_m;
         let q = &state.quat;

@@ -5,17 +5,18 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use dual_arm_env::config::{EnvConfig, Scenario};
+use dual_arm_env::config::{ActionBase, EnvConfig, Scenario};
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::DualArmEnv;
 use dual_arm_env::planners::{
     Command, EpisodeOptions, JointLinear, Planner, RrtConfig, RrtConnect, SPEED_MARGIN,
-    WorkspaceLinear, joint_linear_action, plan_rrt_connect, run_episode, sample_tasks, sync_step,
+    WorkspaceLinear, base_action, joint_linear_action, plan_rrt_connect, run_episode, sample_tasks,
+    sync_step,
 };
 use dual_arm_env::task::{ArmTask, Task, TaskSampler, fixed_tool_rotation, pair_in_collision};
 use dual_arm_env::{ArmModel, ArmSide, DualArmRobot};
 use nalgebra::{Isometry3, Point3, Translation3};
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 fn robot() -> Arc<DualArmRobot> {
@@ -401,6 +402,10 @@ fn guide_action_replays_the_joint_linear_step_through_the_ik() {
                     env.target_joints(side)
                 };
                 let line = sync_step(&before[i], goal, step);
+                if goal[5].abs() < 1e-2 || before[i][5].abs() < 1e-2 || line[5].abs() < 1e-2 {
+                    // Wrist-singular (θ6 ≈ 0): θ5 and θ7 trade off, the IK may split them otherwise.
+                    continue;
+                }
                 let after = env.joints(side);
                 let largest = a.iter().fold(0.0f32, |m, v| m.max(v.abs()));
                 if largest < 0.999 {
@@ -456,4 +461,44 @@ fn guide_reaches_most_training_targets_at_the_starting_tolerances() {
     }
     eprintln!("guide at S = 0.5, starting tolerances: {success}/100 rounds, {reached}/200 arms");
     assert!(success >= 50, "{success}/100 rounds, {reached}/200 arms");
+}
+
+#[test]
+fn joint_linear_action_base_adds_the_guide_step_to_the_policy_action() {
+    let robot = robot();
+    let residual = EnvConfig {
+        action_base: ActionBase::JointLinear,
+        ..EnvConfig::default()
+    };
+    let mut with_base = DualArmEnv::new(Arc::clone(&robot), &residual, 0, 0.5).unwrap();
+    let mut plain = env(&robot);
+    let tasks = sample_tasks(&robot, &sampler(Scenario::Random), 0.5, 40, 14).unwrap();
+    let start = Curriculum::new(EnvConfig::default().curriculum);
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let mut success = 0;
+    for task in &tasks {
+        with_base.start_round(*task);
+        plain.start_round(*task);
+        // A residual a on the base b moves the arms as the plain env's action clip(a + b) does
+        // (first cycle; the sums round differently in f32 and f64, so not bit for bit).
+        let policy: [[f32; 8]; 2] =
+            std::array::from_fn(|_| std::array::from_fn(|_| rng.random_range(-0.05..=0.05)));
+        let summed: [[f32; 8]; 2] = std::array::from_fn(|i| {
+            let b = base_action(&plain, [ArmSide::Right, ArmSide::Left][i]);
+            std::array::from_fn(|k| (policy[i][k] + b[k]).clamp(-1.0, 1.0))
+        });
+        with_base.step(&policy, &start).unwrap();
+        plain.step(&summed, &start).unwrap();
+        for side in [ArmSide::Right, ArmSide::Left] {
+            let (a, b) = (with_base.joints(side), plain.joints(side));
+            assert!((0..7).all(|k| (a[k] - b[k]).abs() < 1e-5), "{a:?} vs {b:?}");
+        }
+        // Then zero residuals: the base alone drives the round.
+        while !with_base.round_over() {
+            let r = with_base.step(&[[0.0; 8]; 2], &start).unwrap();
+            success += usize::from(r.round_succeeded);
+        }
+    }
+    // The base alone reaches most training targets at the starting tolerances.
+    assert!(success >= 28, "{success}/40");
 }

@@ -12,21 +12,34 @@ use crate::robot::ArmSide;
 /// The tool action that moves `side` one joint-linear step toward its goal joints: θ_tar (the φ = 0
 /// solution the policies observe, so the guide's behaviour is a function of their observation)
 /// where it lies within the joint limits, the task's drawn target joints otherwise.
-///
-/// The step's tool displacement, quaternion change and arm-angle change are divided by the action
-/// scales; where a component would leave [-1, 1] the whole action is shrunk by the same factor, so
-/// the tool keeps the joint line's direction and only slows down (tool speed, not joint speed, is
-/// what the action space bounds). An arm at its target joints gets the zero action.
 pub fn joint_linear_action(env: &DualArmEnv, side: ArmSide) -> [f32; 8] {
-    let c = env.config();
     let arm = env.robot().arm(side);
-    let current = env.joints(side);
     let phi0 = env.target_joints_phi0(side);
     let goal = if arm.limits().contains(phi0) {
         phi0
     } else {
         env.target_joints(side)
     };
+    joint_step_action(env, side, goal)
+}
+
+/// The `joint-linear` action base (`env.action_base`): the guide's step, toward θ_tar where it is
+/// within the limits, else toward the round's target joints (drawn with the task; in deployment
+/// the target joints given to [`DualArmEnv::set_measured_state`]).
+pub fn base_action(env: &DualArmEnv, side: ArmSide) -> [f32; 8] {
+    joint_linear_action(env, side)
+}
+
+/// The tool action that moves `side` one joint-linear step toward `goal`.
+///
+/// The step's tool displacement, quaternion change and arm-angle change are divided by the action
+/// scales; where a component would leave [-1, 1] the whole action is shrunk by the same factor, so
+/// the tool keeps the joint line's direction and only slows down (tool speed, not joint speed, is
+/// what the action space bounds). An arm at its goal gets the zero action.
+pub fn joint_step_action(env: &DualArmEnv, side: ArmSide, goal: &[f64; 7]) -> [f32; 8] {
+    let c = env.config();
+    let arm = env.robot().arm(side);
+    let current = env.joints(side);
     let next = sync_step(current, goal, SPEED_MARGIN * c.max_joint_step_rad());
     let now = env.arm_fk(side);
     let then = arm.fk(&next);
