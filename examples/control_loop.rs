@@ -131,8 +131,15 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     let wall = started.elapsed().as_secs_f64();
     let mean = latencies_us.iter().sum::<f64>() / latencies_us.len().max(1) as f64;
     latencies_us.sort_by(f64::total_cmp);
+    let widths: Vec<String> = planner
+        .manifest()
+        .policy
+        .layers
+        .iter()
+        .map(|l| l.d_output.to_string())
+        .collect();
     println!(
-        "{} cycles in {wall:.2} s ({} mode, {}), policy {} → {} layers",
+        "{} cycles in {wall:.2} s ({} mode, {}), policies {} → {}",
         args.cycles,
         if args.dynamic { "dynamic" } else { "kinematic" },
         if args.free_run {
@@ -141,7 +148,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             "paced at 8 ms"
         },
         planner.manifest().observation.dim,
-        planner.manifest().policy.layers.len(),
+        widths.join(" → "),
     );
     if !latencies_us.is_empty() {
         println!(

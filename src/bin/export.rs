@@ -44,20 +44,18 @@ fn run() -> anyhow::Result<()> {
     .context("export failed")?;
     Planner::load(&args.out).context("the written bundle does not load")?;
     let p = &manifest.policy;
+    let widths: Vec<String> = p.layers.iter().map(|l| l.d_output.to_string()).collect();
+    let mut files = vec![p.right.weights.clone(), p.left.weights.clone()];
+    files.extend(p.right.onnx.iter().chain(&p.left.onnx).cloned());
     println!(
-        "bundle {} written: robot {:?}, {} observations, policy {} layers ({} → {}), {}{}",
+        "bundle {} written (robot {:?}): policy {} → {} per arm; files: manifest.json, {}, {}, {}",
         args.out.display(),
         manifest.robot.name,
         manifest.observation.dim,
-        p.layers.len(),
-        p.layers.first().map_or(0, |l| l.d_input),
-        p.layers.last().map_or(0, |l| l.d_output),
-        p.right.weights,
-        if args.onnx {
-            ", right.onnx, left.onnx"
-        } else {
-            ""
-        },
+        widths.join(" → "),
+        files.join(", "),
+        manifest.robot.urdf,
+        manifest.robot.role_map,
     );
     Ok(())
 }

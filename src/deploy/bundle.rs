@@ -24,6 +24,7 @@ use super::manifest::{
 };
 use super::weights::{layer_shapes, to_safetensors};
 use super::{DeployError, onnx};
+use crate::evaluate::EvalError;
 use crate::sac::{LayerWeights, PolicyInference, PolicyNetwork};
 use crate::train::TrainConfig;
 
@@ -59,15 +60,12 @@ pub fn export_checkpoint(
     out: &Path,
     options: &ExportOptions,
 ) -> Result<Manifest, DeployError> {
-    let dir = crate::evaluate::resolve_checkpoint(checkpoint)
-        .map_err(|e| checkpoint_err(checkpoint, e.to_string()))?;
-    let config_path = dir.join("config.toml");
-    let config =
-        TrainConfig::load(&config_path).map_err(|e| checkpoint_err(&config_path, e.to_string()))?;
-    let load = |side: &str| {
-        let path = dir.join(side);
-        PolicyInference::load(&path, &config.sac).map_err(|e| checkpoint_err(&path, e.to_string()))
-    };
+    let dir = crate::evaluate::resolve_checkpoint(checkpoint).map_err(|e| match e {
+        EvalError::Checkpoint { path, message } => DeployError::Checkpoint { path, message },
+        other => checkpoint_err(checkpoint, other.to_string()),
+    })?;
+    let config = TrainConfig::load(&dir.join("config.toml"))?;
+    let load = |side: &str| PolicyInference::load(dir.join(side), &config.sac);
     let (right, left) = (load("right")?, load("left")?);
     export_policies(
         [&right, &left],

@@ -24,6 +24,12 @@ pub enum DeployError {
         /// What is wrong.
         message: String,
     },
+    /// The checkpoint's config does not load.
+    #[error(transparent)]
+    TrainConfig(#[from] crate::train::TrainConfigError),
+    /// A checkpoint's policy does not load.
+    #[error(transparent)]
+    Policy(#[from] crate::sac::CheckpointError),
     /// `manifest.json` is not valid JSON or misses / mistypes a field.
     #[error("bundle manifest {path}: `{field}`: {message}")]
     Manifest {
