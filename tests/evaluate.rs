@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use dual_arm_env::DualArmRobot;
-use dual_arm_env::config::{EnvConfig, Scenario};
+use dual_arm_env::config::{ActionBase, EnvConfig, Scenario};
 use dual_arm_env::env::Events;
 use dual_arm_env::planners::{EpisodeRecord, EventCycles};
 use dual_arm_sac::evaluate::{
@@ -195,4 +195,40 @@ fn sac_without_a_checkpoint_and_a_missing_config_are_errors() {
     };
     let e = evaluate(&ckpt).unwrap_err();
     assert!(e.to_string().contains("/nonexistent-run"), "{e}");
+}
+
+#[test]
+fn baselines_ignore_a_residual_checkpoints_action_base() {
+    // A residual config (action_base = joint-linear) is for the learned planner only: the
+    // baselines give the same records under it as under the plain config.
+    let robot = robot();
+    let plain = EnvConfig {
+        max_steps: 1000,
+        ..EnvConfig::default()
+    };
+    let residual = EnvConfig {
+        action_base: ActionBase::JointLinear,
+        residual_scale: 0.25,
+        ..plain.clone()
+    };
+    let planners = [
+        PlannerKind::JointLinearTool,
+        PlannerKind::WorkspaceLinear,
+        PlannerKind::JointLinear,
+    ];
+    let spec = TaskListSpec {
+        scenario: Scenario::Random,
+        tasks: 8,
+        seed: 5,
+        trajectory_tasks: 0,
+    };
+    let a = evaluate_scenario(&robot, &plain, spec, &planners, None).unwrap();
+    let b = evaluate_scenario(&robot, &residual, spec, &planners, None).unwrap();
+    for ((ka, ra), (_, rb)) in a.records.iter().zip(&b.records) {
+        let strip = |r: &[EpisodeRecord]| r.iter().map(|e| e.without_timing()).collect::<Vec<_>>();
+        assert_eq!(strip(ra), strip(rb), "{ka:?}");
+    }
+    // The base alone reaches most of these random tasks (joint-linear through the IK).
+    let base = &a.records[0].1;
+    assert!(base.iter().filter(|e| e.success).count() >= 4);
 }

@@ -254,6 +254,9 @@ pub struct EnvConfig {
     /// What tool actions are added to: `none` (the paper) or `joint-linear` (residual actions on
     /// the joint-space baseline's step toward θ_tar) (default: none).
     pub action_base: ActionBase,
+    /// With an action base: the policy's action is scaled by this before it is added, so that a
+    /// residual can correct the base but not drown it (default: 1).
+    pub residual_scale: f64,
     /// Observation groups switched on (default: all).
     pub observation: ObservationGroups,
     /// Reward switches (default: paper).
@@ -281,6 +284,7 @@ impl Default for EnvConfig {
             num_envs: 4,
             parallel: Parallelism::Auto,
             action_base: ActionBase::None,
+            residual_scale: 1.0,
             observation: ObservationGroups::default(),
             reward: RewardConfig::default(),
             curriculum: CurriculumConfig::default(),
@@ -331,6 +335,12 @@ impl EnvConfig {
         positive("action_quat_scale", self.action_quat_scale)?;
         positive("action_arm_angle_scale", self.action_arm_angle_scale)?;
         positive("max_joint_speed_rad_s", self.max_joint_speed_rad_s)?;
+        check(
+            self.residual_scale > 0.0 && self.residual_scale <= 1.0,
+            "residual_scale",
+            self.residual_scale,
+            "must be in (0, 1]",
+        )?;
         check(
             self.max_steps >= 1,
             "max_steps",

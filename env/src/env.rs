@@ -522,12 +522,14 @@ impl DualArmEnv {
             events,
         };
         let c = &self.config;
-        let base = match c.action_base {
-            ActionBase::None => [0.0; 8],
-            ActionBase::JointLinear => base_action(self, side),
+        let (base, scale) = match c.action_base {
+            ActionBase::None => ([0.0; 8], 1.0),
+            ActionBase::JointLinear => (base_action(self, side), c.residual_scale),
         };
-        let a: [f64; 8] =
-            std::array::from_fn(|k| (f64::from(action[k]) + f64::from(base[k])).clamp(-1.0, 1.0));
+        // The policy's own action is clipped first (as without a base), then scaled and added.
+        let a: [f64; 8] = std::array::from_fn(|k| {
+            (f64::from(action[k]).clamp(-1.0, 1.0) * scale + f64::from(base[k])).clamp(-1.0, 1.0)
+        });
         let position = state.fk.tool.translation.vector
             + Vector3::new(a[0], a[1], a[2]) * c.action_pos_scale_m;
         let q = &state.quat;

@@ -15,6 +15,7 @@ enum PlannerArg {
     JointLinear,
     WorkspaceLinear,
     RrtConnect,
+    JointLinearTool,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -83,6 +84,7 @@ fn run() -> Result<()> {
             PlannerArg::JointLinear => PlannerKind::JointLinear,
             PlannerArg::WorkspaceLinear => PlannerKind::WorkspaceLinear,
             PlannerArg::RrtConnect => PlannerKind::RrtConnect,
+            PlannerArg::JointLinearTool => PlannerKind::JointLinearTool,
         };
         if !planners.contains(&kind) {
             planners.push(kind);

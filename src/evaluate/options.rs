@@ -17,12 +17,15 @@ pub enum PlannerKind {
     WorkspaceLinear,
     /// RRT-Connect in the 14-D joint space, replayed at the joint speed limit.
     RrtConnect,
+    /// Joint-linear written as tool actions through the IK: the residual policies' base alone.
+    JointLinearTool,
 }
 
 impl PlannerKind {
     /// Every planner, in table order.
-    pub const ALL: [PlannerKind; 4] = [
+    pub const ALL: [PlannerKind; 5] = [
         PlannerKind::JointLinear,
+        PlannerKind::JointLinearTool,
         PlannerKind::WorkspaceLinear,
         PlannerKind::RrtConnect,
         PlannerKind::Sac,
@@ -35,6 +38,7 @@ impl PlannerKind {
             PlannerKind::JointLinear => "joint-linear",
             PlannerKind::WorkspaceLinear => "workspace-linear",
             PlannerKind::RrtConnect => "rrt-connect",
+            PlannerKind::JointLinearTool => "joint-linear-tool",
         }
     }
 
@@ -45,6 +49,9 @@ impl PlannerKind {
             PlannerKind::JointLinear => "Trajectory planning in joint space, joint-linear",
             PlannerKind::WorkspaceLinear => "Trajectory planning in workspace, workspace-linear",
             PlannerKind::RrtConnect => "RRT-Connect (offline), rrt-connect",
+            PlannerKind::JointLinearTool => {
+                "Joint space as tool actions (residual base), joint-linear-tool"
+            }
         }
     }
 }
@@ -79,7 +86,7 @@ pub struct EvalOptions {
 impl Default for EvalOptions {
     fn default() -> Self {
         Self {
-            planners: PlannerKind::ALL[..3].to_vec(),
+            planners: PlannerKind::ALL[..4].to_vec(),
             checkpoint: None,
             config: PathBuf::from("configs/default.toml"),
             scenarios: vec![

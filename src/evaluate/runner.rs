@@ -6,12 +6,12 @@ use std::path::Path;
 use std::sync::Arc;
 
 use dual_arm_env::DualArmRobot;
-use dual_arm_env::config::{EnvConfig, Scenario};
+use dual_arm_env::config::{ActionBase, EnvConfig, Scenario};
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::DualArmEnv;
 use dual_arm_env::planners::{
-    EpisodeOptions, EpisodeRecord, JointLinear, Planner, RrtConfig, RrtConnect, WorkspaceLinear,
-    run_episode, sample_tasks,
+    EpisodeOptions, EpisodeRecord, JointLinear, JointLinearTool, Planner, RrtConfig, RrtConnect,
+    WorkspaceLinear, run_episode, sample_tasks,
 };
 use dual_arm_env::task::TaskSampler;
 use rayon::prelude::*;
@@ -74,10 +74,21 @@ pub fn evaluate_scenario(
             .par_iter()
             .enumerate()
             .map(|(i, task)| -> Result<EpisodeRecord, EvalError> {
+                // Only the learned planner acts on the checkpoint's action base; every baseline
+                // commands plain actions or joints.
+                let env_cfg = if kind == PlannerKind::Sac {
+                    env_cfg.clone()
+                } else {
+                    EnvConfig {
+                        action_base: ActionBase::None,
+                        ..env_cfg.clone()
+                    }
+                };
                 let mut env = DualArmEnv::new(Arc::clone(robot), &env_cfg, 0, 1.0)?;
                 let mut planner: Box<dyn Planner> = match kind {
                     PlannerKind::JointLinear => Box::new(JointLinear::default()),
                     PlannerKind::WorkspaceLinear => Box::new(WorkspaceLinear),
+                    PlannerKind::JointLinearTool => Box::new(JointLinearTool),
                     PlannerKind::RrtConnect => Box::new(RrtConnect::new(RrtConfig {
                         seed,
                         ..RrtConfig::default()

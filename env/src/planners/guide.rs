@@ -5,9 +5,10 @@
 //! (84 % of Table 5 tasks against 1.6 %: straight tool lines run into joint limits).
 
 use super::joint_linear::SPEED_MARGIN;
-use super::planner::sync_step;
+use super::planner::{Command, Planner, sync_step};
 use crate::env::DualArmEnv;
 use crate::robot::ArmSide;
+use crate::task::Task;
 
 /// The tool action that moves `side` one joint-linear step toward its goal joints: θ_tar (the φ = 0
 /// solution the policies observe, so the guide's behaviour is a function of their observation)
@@ -21,6 +22,28 @@ pub fn joint_linear_action(env: &DualArmEnv, side: ArmSide) -> [f32; 8] {
         env.target_joints(side)
     };
     joint_step_action(env, side, goal)
+}
+
+/// The guide as a planner (`joint-linear-tool` in the evaluation): joint-linear written as tool
+/// actions through the IK, i.e. the residual policies' base with a zero residual.
+#[derive(Clone, Debug, Default)]
+pub struct JointLinearTool;
+
+impl Planner for JointLinearTool {
+    fn name(&self) -> &str {
+        "joint-linear-tool"
+    }
+
+    fn plan(&mut self, _env: &DualArmEnv, _task: &Task) -> bool {
+        true
+    }
+
+    fn command(&mut self, env: &DualArmEnv) -> Command {
+        Command::Actions([
+            joint_linear_action(env, ArmSide::Right),
+            joint_linear_action(env, ArmSide::Left),
+        ])
+    }
 }
 
 /// The `joint-linear` action base (`env.action_base`): the guide's step, toward θ_tar where it is
