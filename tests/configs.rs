@@ -103,6 +103,11 @@ fn broken_configs_fail_naming_the_file_and_the_key() {
             "tau",
         ),
         (
+            "bad-residual.toml",
+            smoke.replace("max_steps = 60", "max_steps = 60\nresidual_scale = 0.0"),
+            "residual_scale",
+        ),
+        (
             "bad-guide.toml",
             smoke.replace(
                 "recent_rounds = 20",
