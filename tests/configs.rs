@@ -108,6 +108,19 @@ fn broken_configs_fail_naming_the_file_and_the_key() {
             "residual_scale",
         ),
         (
+            "guide-on-base.toml",
+            smoke
+                .replace(
+                    "recent_rounds = 20",
+                    "recent_rounds = 20\nguide = { share = 0.5, until_step = 100 }",
+                )
+                .replace(
+                    "max_steps = 60",
+                    "max_steps = 60\naction_base = \"joint-linear\"",
+                ),
+            "train.guide.share",
+        ),
+        (
             "bad-guide.toml",
             smoke.replace(
                 "recent_rounds = 20",

@@ -249,6 +249,36 @@ pub fn target_joints_phi0(
     arm.ik(target_tool, 0.0, near_rad).unwrap_or(*near_rad)
 }
 
+/// Goal joints for a target known only as a pose (deployment), for the action base: θ at φ = 0
+/// where it lies within the joint limits, else the in-limit IK solution nearest `near_rad` over a
+/// 5° grid of arm angles, else θ at φ = 0 anyway (the base then stops at a limit). Allocates
+/// nothing.
+pub fn in_limit_target_joints(
+    arm: &ArmModel,
+    target_tool: &Isometry3<f64>,
+    near_rad: &[f64; 7],
+) -> [f64; 7] {
+    let phi0 = target_joints_phi0(arm, target_tool, near_rad);
+    if arm.within_limits(&phi0) {
+        return phi0;
+    }
+    let mut best: Option<([f64; 7], f64)> = None;
+    for k in 0..72 {
+        let phi = -std::f64::consts::PI + f64::from(k) * std::f64::consts::PI / 36.0;
+        let Ok(q) = arm.ik(target_tool, phi, near_rad) else {
+            continue;
+        };
+        if !arm.within_limits(&q) {
+            continue;
+        }
+        let d: f64 = (0..7).map(|i| (q[i] - near_rad[i]).powi(2)).sum();
+        if best.is_none_or(|(_, bd)| d < bd) {
+            best = Some((q, d));
+        }
+    }
+    best.map_or(phi0, |(q, _)| q)
+}
+
 /// One arm as measured on a robot, with its target: the input of
 /// [`DualArmEnv::set_measured_state`] (deployment, where no task is drawn).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -259,6 +289,9 @@ pub struct MeasuredArm {
     pub target_tool: Isometry3<f64>,
     /// θ_tar (rad), e.g. from [`target_joints_phi0`].
     pub target_joints_phi0: [f64; 7],
+    /// Target joints (rad) the action base heads for where θ_tar is out of the limits: a known
+    /// target configuration, or [`in_limit_target_joints`].
+    pub target_joints_rad: [f64; 7],
 }
 
 /// One arm's part of an [`EnvSnapshot`].
@@ -421,7 +454,7 @@ impl DualArmEnv {
     }
 
     /// The round's target joints of one arm (rad): drawn with the task in training and
-    /// evaluation, θ_tar after [`Self::set_measured_state`].
+    /// evaluation, the given `target_joints_rad` after [`Self::set_measured_state`].
     pub fn target_joints(&self, side: ArmSide) -> &[f64; 7] {
         &self.arms[index(side)].target_joints
     }
@@ -794,7 +827,8 @@ impl DualArmEnv {
             let t = &m.target_tool;
             let finite = t.translation.vector.iter().all(|v| v.is_finite())
                 && t.rotation.coords.iter().all(|v| v.is_finite())
-                && m.target_joints_phi0.iter().all(|v| v.is_finite());
+                && m.target_joints_phi0.iter().all(|v| v.is_finite())
+                && m.target_joints_rad.iter().all(|v| v.is_finite());
             if !finite {
                 return Err(EnvError::NonFiniteTarget { side });
             }
@@ -816,7 +850,7 @@ impl DualArmEnv {
             s.target_tool = m.target_tool;
             s.target_quat = continuous_sign(quat_array(&m.target_tool.rotation), None);
             s.target_joints_phi0 = m.target_joints_phi0;
-            s.target_joints = m.target_joints_phi0;
+            s.target_joints = m.target_joints_rad;
             s.reached = s.within_tolerances(curriculum);
             reached[i] = s.reached;
         }

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use dual_arm_env::RobotConfig;
-use dual_arm_env::config::EnvConfig;
+use dual_arm_env::config::{ActionBase, EnvConfig};
 use dual_arm_env::observation::ObservationSpec;
 use serde::{Deserialize, Serialize};
 
@@ -220,6 +220,12 @@ impl TrainConfig {
         }
         if t.recent_rounds == 0 {
             return Err("train.recent_rounds = 0: must be at least 1".to_string());
+        }
+        if t.guide.share > 0.0 && self.env.action_base != ActionBase::None {
+            return Err(format!(
+                "train.guide.share = {}: the guide would be added to env.action_base, which is the same joint-linear step; use one or the other",
+                t.guide.share
+            ));
         }
         for (key, v) in [("share", t.guide.share), ("noise", t.guide.noise)] {
             if !(0.0..=1.0).contains(&v) {
