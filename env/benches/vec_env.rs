@@ -59,6 +59,18 @@ fn vec_env(c: &mut Criterion) {
             (SimMode::Kinematic, _) => format!("4/{threads}-thread"),
             (SimMode::Dynamic, _) => format!("4-dynamic/{threads}-thread"),
         };
+        if !venv.is_parallel() {
+            // The plain loop runs on the caller's thread, as in the trainer: no pool hand-off.
+            group.bench_function(name, |b| {
+                b.iter(|| {
+                    i = (i + 1) & 255;
+                    let results = venv.step(black_box(&actions[i])).expect("step runs");
+                    black_box(results.len())
+                })
+            });
+            continue;
+        }
+        // From outside the pool, as the trainer calls it: each step hands work to the pool.
         group.bench_function(name, |b| {
             b.iter(|| {
                 i = (i + 1) & 255;
