@@ -23,10 +23,11 @@ use rand_chacha::ChaCha8Rng;
 
 const SIDES: [ArmSide; 2] = [ArmSide::Right, ArmSide::Left];
 
-/// Action agreement of two f32 forward passes. Not 1e-6: measured on the shipped policy, Burn's
-/// and the native pass are each up to 4e-6 from the exact (f64) value of the same f32 weights —
-/// sums of 256 products rounded in a different order — and 3e-6 from each other.
-const TOLERANCE: f64 = 1e-5;
+/// Action agreement of two f32 forward passes. Not 1e-6: sums of 256 products rounded in a
+/// different order. Measured: on the first shipped policy each pass was up to 4e-6 from the exact
+/// (f64) value of the same f32 weights; on the current one (larger weights after training) up to
+/// 1.4e-5, Burn and native as far from the exact value as from each other.
+const TOLERANCE: f64 = 3e-5;
 
 fn max_abs_diff(a: &[f32], b: &[f32]) -> f32 {
     a.iter()
