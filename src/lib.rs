@@ -1,7 +1,9 @@
 //! `dual-arm-sac`: the SAC-v1 learner (Burn), trainer, evaluation and deployment export for the
 //! dual-arm planner whose environment lives in `dual-arm-env`.
 
+mod atomic_dir;
 pub mod deploy;
 pub mod evaluate;
 pub mod sac;
 pub mod train;
+pub mod utc;

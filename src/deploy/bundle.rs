@@ -259,37 +259,14 @@ fn write_bundle_atomically(out: &Path, files: &[(String, Vec<u8>)]) -> Result<()
             });
         }
     }
-    let name = out
-        .file_name()
-        .map_or_else(|| "bundle".into(), |n| n.to_string_lossy().into_owned());
-    let parent = out
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    fs::create_dir_all(parent).map_err(io(parent))?;
-    let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
-    let old = parent.join(format!(".{name}.old-{}", std::process::id()));
-    let _ = fs::remove_dir_all(&tmp);
-    fs::create_dir(&tmp).map_err(io(&tmp))?;
-    let filled = files.iter().try_for_each(|(file, bytes)| {
-        let path = tmp.join(file);
-        fs::write(&path, bytes).map_err(io(&path))
-    });
-    if let Err(e) = filled {
-        let _ = fs::remove_dir_all(&tmp);
-        return Err(e);
-    }
-    if out.exists()
-        && let Err(e) = fs::rename(out, &old)
-    {
-        let _ = fs::remove_dir_all(&tmp);
-        return Err(io(out)(e));
-    }
-    if let Err(e) = fs::rename(&tmp, out) {
-        let _ = fs::rename(&old, out);
-        let _ = fs::remove_dir_all(&tmp);
-        return Err(io(out)(e));
-    }
-    let _ = fs::remove_dir_all(&old);
-    Ok(())
+    crate::atomic_dir::replace_dir(
+        out,
+        |tmp| {
+            files.iter().try_for_each(|(file, bytes)| {
+                let path = tmp.join(file);
+                fs::write(&path, bytes).map_err(io(&path))
+            })
+        },
+        |path, e| io(path)(e),
+    )
 }
