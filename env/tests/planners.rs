@@ -10,8 +10,8 @@ use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::DualArmEnv;
 use dual_arm_env::planners::{
     Command, EpisodeOptions, JointLinear, Planner, RrtConfig, RrtConnect, SPEED_MARGIN,
-    WorkspaceLinear, base_action, joint_linear_action, plan_rrt_connect, run_episode, sample_tasks,
-    sync_step,
+    WorkspaceLinear, base_action, guide_goal, joint_linear_action, plan_rrt_connect, run_episode,
+    sample_tasks, sync_step,
 };
 use dual_arm_env::task::{ArmTask, Task, TaskSampler, fixed_tool_rotation, pair_in_collision};
 use dual_arm_env::{ArmModel, ArmSide, DualArmRobot};
@@ -395,12 +395,7 @@ fn guide_action_replays_the_joint_linear_step_through_the_ik() {
                 if r.arm(side).events.any() || !r.arm(side).active {
                     continue;
                 }
-                let phi0 = env.target_joints_phi0(side);
-                let goal = if robot.arm(side).within_limits(phi0) {
-                    phi0
-                } else {
-                    env.target_joints(side)
-                };
+                let goal = guide_goal(&env, side);
                 let line = sync_step(&before[i], goal, step);
                 if goal[5].abs() < 1e-2 || before[i][5].abs() < 1e-2 || line[5].abs() < 1e-2 {
                     // Wrist-singular (θ6 ≈ 0): θ5 and θ7 trade off, the IK may split them otherwise.

@@ -14,14 +14,17 @@ use crate::task::Task;
 /// solution the policies observe, so the guide's behaviour is a function of their observation)
 /// where it lies within the joint limits, the task's drawn target joints otherwise.
 pub fn joint_linear_action(env: &DualArmEnv, side: ArmSide) -> [f32; 8] {
-    let arm = env.robot().arm(side);
+    joint_step_action(env, side, guide_goal(env, side))
+}
+
+/// The guide's goal joints: θ_tar where it lies within the limits, else the round's target joints.
+pub fn guide_goal(env: &DualArmEnv, side: ArmSide) -> &[f64; 7] {
     let phi0 = env.target_joints_phi0(side);
-    let goal = if arm.limits().contains(phi0) {
+    if env.robot().arm(side).limits().contains(phi0) {
         phi0
     } else {
         env.target_joints(side)
-    };
-    joint_step_action(env, side, goal)
+    }
 }
 
 /// The guide as a planner (`joint-linear-tool` in the evaluation): joint-linear written as tool
@@ -59,7 +62,7 @@ pub fn base_action(env: &DualArmEnv, side: ArmSide) -> [f32; 8] {
 /// scales; where a component would leave [-1, 1] the whole action is shrunk by the same factor, so
 /// the tool keeps the joint line's direction and only slows down (tool speed, not joint speed, is
 /// what the action space bounds). An arm at its goal gets the zero action.
-pub fn joint_step_action(env: &DualArmEnv, side: ArmSide, goal: &[f64; 7]) -> [f32; 8] {
+fn joint_step_action(env: &DualArmEnv, side: ArmSide, goal: &[f64; 7]) -> [f32; 8] {
     let c = env.config();
     let arm = env.robot().arm(side);
     let current = env.joints(side);
