@@ -108,6 +108,16 @@ fn broken_configs_fail_naming_the_file_and_the_key() {
             "residual_scale",
         ),
         (
+            "fallback-without-base.toml",
+            smoke.replace("max_steps = 60", "max_steps = 60\nbase_fallback = true"),
+            "base_fallback",
+        ),
+        (
+            "bad-action-penalty.toml",
+            smoke.replace("[sac]", "[env.reward]\naction_penalty = -0.5\n\n[sac]"),
+            "reward.action_penalty",
+        ),
+        (
             "guide-on-base.toml",
             smoke
                 .replace(

@@ -107,6 +107,11 @@ pub struct RewardConfig {
     pub constant_term: bool,
     /// Reward of a cycle with any event, replacing R_d (default: −8).
     pub event_penalty: f64,
+    /// β of a penalty −β·mean(a²) on the policy's own clipped action, subtracted in every cycle,
+    /// event cycles included (default: 0, the paper). Not in the paper: with an action base it
+    /// keeps the residual small where it does not pay, and it is the one term whose action
+    /// gradient survives a hold (a held cycle's −8 is the same for every action).
+    pub action_penalty: f64,
 }
 
 impl Default for RewardConfig {
@@ -114,6 +119,7 @@ impl Default for RewardConfig {
         Self {
             constant_term: true,
             event_penalty: -8.0,
+            action_penalty: 0.0,
         }
     }
 }
@@ -257,6 +263,11 @@ pub struct EnvConfig {
     /// With an action base: the policy's action is scaled by this before it is added, so that a
     /// residual can correct the base but not drown it (default: 1).
     pub residual_scale: f64,
+    /// With an action base: where the safety layer would hold a residual step (reach, joint limit,
+    /// self-collision), the arm makes the base's own step instead if that passes; the events are
+    /// still reported and penalised (default: false). A held state does not change, so a
+    /// deterministic policy held once is held for good; the fallback keeps the arm moving.
+    pub base_fallback: bool,
     /// Observation groups switched on (default: all).
     pub observation: ObservationGroups,
     /// Reward switches (default: paper).
@@ -285,6 +296,7 @@ impl Default for EnvConfig {
             parallel: Parallelism::Auto,
             action_base: ActionBase::None,
             residual_scale: 1.0,
+            base_fallback: false,
             observation: ObservationGroups::default(),
             reward: RewardConfig::default(),
             curriculum: CurriculumConfig::default(),
@@ -342,6 +354,12 @@ impl EnvConfig {
             "must be in (0, 1]",
         )?;
         check(
+            !self.base_fallback || self.action_base != ActionBase::None,
+            "base_fallback",
+            self.base_fallback,
+            "needs an action base (action_base = \"joint-linear\")",
+        )?;
+        check(
             self.max_steps >= 1,
             "max_steps",
             self.max_steps,
@@ -357,6 +375,12 @@ impl EnvConfig {
             "reward.event_penalty",
             self.reward.event_penalty,
             "must be finite",
+        )?;
+        check(
+            self.reward.action_penalty.is_finite() && self.reward.action_penalty >= 0.0,
+            "reward.action_penalty",
+            self.reward.action_penalty,
+            "must be finite and ≥ 0",
         )?;
         let c = &self.curriculum;
         positive("curriculum.pos_tolerance_start_m", c.pos_tolerance_start_m)?;

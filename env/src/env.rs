@@ -545,24 +545,48 @@ impl DualArmEnv {
         self.robot.arm(side)
     }
 
-    /// Action → desired pose → IK, then the reach, joint-limit and singularity checks.
+    /// Action → desired pose → IK, then the reach, joint-limit and singularity checks. With an
+    /// action base the policy's action is a residual on the base's step; with `base_fallback` a
+    /// residual step the safety layer holds (reach, joint limit) is replaced by the base's own
+    /// step, the events still reported.
     fn propose(&self, side: ArmSide, action: &[f32; 8]) -> Proposal {
-        let arm = self.arm_model(side);
-        let state = &self.arms[index(side)];
-        let hold = |events: Events| Proposal {
-            joints: state.joints,
-            moves: false,
-            events,
-        };
         let c = &self.config;
         let (base, scale) = match c.action_base {
-            ActionBase::None => ([0.0; 8], 1.0),
+            ActionBase::None => return self.propose_tool(side, &action.map(f64::from)),
             ActionBase::JointLinear => (base_action(self, side), c.residual_scale),
         };
         // The policy's own action is clipped first (as without a base), then scaled and added.
         let a: [f64; 8] = std::array::from_fn(|k| {
             (f64::from(action[k]).clamp(-1.0, 1.0) * scale + f64::from(base[k])).clamp(-1.0, 1.0)
         });
+        let corrected = self.propose_tool(side, &a);
+        if !c.base_fallback || corrected.moves {
+            return corrected;
+        }
+        let fallback = self.propose_tool(side, &base.map(f64::from));
+        if !fallback.moves {
+            return corrected;
+        }
+        let mut events = corrected.events;
+        events.merge(&fallback.events);
+        Proposal { events, ..fallback }
+    }
+
+    /// The base's step alone, for the self-collision fallback (`None` without `base_fallback`).
+    fn propose_base(&self, side: ArmSide) -> Option<Proposal> {
+        let c = &self.config;
+        if !c.base_fallback || c.action_base == ActionBase::None {
+            return None;
+        }
+        Some(self.propose_tool(side, &base_action(self, side).map(f64::from)))
+    }
+
+    /// One clipped tool action → desired pose → IK → [`Self::check_joints`].
+    fn propose_tool(&self, side: ArmSide, action: &[f64; 8]) -> Proposal {
+        let arm = self.arm_model(side);
+        let state = &self.arms[index(side)];
+        let c = &self.config;
+        let a = action.map(|v| v.clamp(-1.0, 1.0));
         let position = state.fk.tool.translation.vector
             + Vector3::new(a[0], a[1], a[2]) * c.action_pos_scale_m;
         let q = &state.quat;
@@ -579,10 +603,14 @@ impl DualArmEnv {
         let desired = Isometry3::from_parts(Translation3::from(position), rotation);
 
         let Ok(solution) = arm.ik(&desired, arm_angle, &state.joints) else {
-            return hold(Events {
-                reach: true,
-                ..Events::default()
-            });
+            return Proposal {
+                joints: state.joints,
+                moves: false,
+                events: Events {
+                    reach: true,
+                    ..Events::default()
+                },
+            };
         };
         self.check_joints(side, solution)
     }
@@ -647,9 +675,20 @@ impl DualArmEnv {
                 return Err(EnvError::NonFiniteAction { side, action });
             }
         }
-        self.apply(curriculum, |env, side| {
-            env.propose(side, &actions[index(side)])
-        })
+        let beta = self.config.reward.action_penalty;
+        let penalties = actions.map(|a| {
+            beta * a
+                .iter()
+                .map(|v| f64::from(v.clamp(-1.0, 1.0)).powi(2))
+                .sum::<f64>()
+                / a.len() as f64
+        });
+        self.apply(
+            curriculum,
+            penalties,
+            |env, side| env.propose(side, &actions[index(side)]),
+            |env, side| env.propose_base(side),
+        )
     }
 
     /// Steps both arms one cycle to the given joint targets (rad), through the same safety layer,
@@ -670,17 +709,24 @@ impl DualArmEnv {
                 return Err(EnvError::NonFiniteJoints { side, joints });
             }
         }
-        self.apply(curriculum, |env, side| {
-            env.check_joints(side, targets_rad[index(side)])
-        })
+        self.apply(
+            curriculum,
+            [0.0; 2],
+            |env, side| env.check_joints(side, targets_rad[index(side)]),
+            |_, _| None,
+        )
     }
 
     /// One cycle from the active arms' proposals: self-collision, the move (or the rapier
-    /// tracking), rewards, termination and the new observations.
+    /// tracking), rewards, termination and the new observations. `action_penalties` are
+    /// subtracted from each arm's reward, event or not. `fallback` is the move an arm makes
+    /// instead when its proposal collides (the base's step; `None`: it holds).
     fn apply(
         &mut self,
         curriculum: &Curriculum,
+        action_penalties: [f64; 2],
         propose: impl Fn(&Self, ArmSide) -> Proposal,
+        fallback: impl Fn(&Self, ArmSide) -> Option<Proposal>,
     ) -> Result<StepResult, EnvError> {
         let active = [!self.arms[0].reached, !self.arms[1].reached];
         let mut proposals = [Proposal {
@@ -698,19 +744,38 @@ impl DualArmEnv {
 
         // Self-collision on the clamped configurations; holding one arm can expose a collision of
         // the other with the held pose, so repeat until no moving arm is in a colliding pair.
-        for _ in 0..3 {
+        // Each arm goes at most proposal → fallback → hold, so this ends within five passes.
+        let mut fell_back = [false; 2];
+        loop {
             let fk_r = self.robot.right.fk(&proposals[0].joints);
             let fk_l = self.robot.left.fk(&proposals[1].joints);
             let d = self.distances(&fk_r, &fk_l);
             let hits = CollisionHits::from_distances(&d, &self.limits_m, &self.limits_m);
             let mut changed = false;
             for (i, hit) in [hits.right, hits.left].into_iter().enumerate() {
-                if hit && proposals[i].moves {
-                    proposals[i].joints = self.arms[i].joints;
-                    proposals[i].moves = false;
-                    proposals[i].events.self_collision = true;
-                    changed = true;
+                if !(hit && proposals[i].moves) {
+                    continue;
                 }
+                changed = true;
+                let mut events = proposals[i].events;
+                events.self_collision = true;
+                let alternative = if fell_back[i] {
+                    None
+                } else {
+                    fell_back[i] = true;
+                    fallback(self, SIDES[i]).filter(|p| p.moves && p.joints != proposals[i].joints)
+                };
+                proposals[i] = match alternative {
+                    Some(p) => {
+                        events.merge(&p.events);
+                        Proposal { events, ..p }
+                    }
+                    None => Proposal {
+                        joints: self.arms[i].joints,
+                        moves: false,
+                        events,
+                    },
+                };
             }
             if !changed {
                 break;
@@ -759,11 +824,12 @@ impl DualArmEnv {
                 &s.target_quat,
                 self.config.reward.constant_term,
             );
-            rewards[i] = if proposals[i].events.any() {
-                self.config.reward.event_penalty as f32
+            let base = if proposals[i].events.any() {
+                self.config.reward.event_penalty
             } else {
-                dense[i].total as f32
+                dense[i].total
             };
+            rewards[i] = (base - action_penalties[i]) as f32;
             if active[i] && s.within_tolerances(curriculum) {
                 terminated[i] = true;
             }

@@ -247,6 +247,69 @@ fn turning_joint_7_past_its_limit_raises_joint_limit_and_holds() {
 }
 
 #[test]
+fn the_action_penalty_is_subtracted_in_event_and_free_cycles() {
+    let robot = robot();
+    let arm = &robot.right;
+    let beta = 1.5;
+    let config = |beta: f64| {
+        let mut c = EnvConfig::default();
+        c.reward.action_penalty = beta;
+        c
+    };
+    let mut q = config_with_fast_joint7(arm, 0.03, 11);
+    q[6] = arm.limits().upper_rad[6] - 0.01;
+    let (held_action, _) = rotate_about_joint7(arm, &q, 1.0);
+    // A free move; the 3.0 is clipped to 1 before it is squared.
+    let free_action = [0.2, -0.1, 3.0, 0.0, 0.05, 0.0, 0.0, -0.4];
+    let mean_sq = |a: &[f32; 8]| {
+        a.iter()
+            .map(|v| f64::from(v.clamp(-1.0, 1.0)).powi(2))
+            .sum::<f64>()
+            / 8.0
+    };
+    let near_limit = task(
+        &robot,
+        q,
+        middle(&robot.left),
+        middle(arm),
+        middle(&robot.left),
+    );
+    let mut far = middle(arm);
+    far[1] += 0.4;
+    let mid = task(
+        &robot,
+        middle(arm),
+        middle(&robot.left),
+        far,
+        middle(&robot.left),
+    );
+    for (start, action, event) in [(near_limit, held_action, true), (mid, free_action, false)] {
+        let mut plain = DualArmEnv::new(Arc::clone(&robot), &config(0.0), 4, 0.5).unwrap();
+        let mut penalised = DualArmEnv::new(Arc::clone(&robot), &config(beta), 4, 0.5).unwrap();
+        plain.start_round(start);
+        penalised.start_round(start);
+        let a = plain.step(&[action, ZERO], &final_curriculum()).unwrap();
+        let b = penalised
+            .step(&[action, ZERO], &final_curriculum())
+            .unwrap();
+        assert_eq!(a.right.events.any(), event, "{:?}", a.right.events);
+        assert_eq!(a.right.events, b.right.events);
+        assert_eq!(
+            plain.joints(ArmSide::Right),
+            penalised.joints(ArmSide::Right)
+        );
+        let expected = if event { -8.0 } else { a.right.dense.total } - beta * mean_sq(&action);
+        assert!(
+            (f64::from(b.right.reward) - expected).abs() < 1e-5,
+            "{} vs {expected}",
+            b.right.reward
+        );
+        // The other arm acted with zeros: no penalty.
+        assert_eq!(a.left.reward, b.left.reward);
+    }
+}
+
+#[test]
 fn a_reached_arm_waits_for_the_other_and_the_round_ends_when_both_reach() {
     let robot = robot();
     let (mr, ml) = (middle(&robot.right), middle(&robot.left));

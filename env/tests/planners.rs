@@ -497,3 +497,80 @@ fn joint_linear_action_base_adds_the_guide_step_to_the_policy_action() {
     // The base alone reaches most training targets at the starting tolerances.
     assert!(success >= 28, "{success}/40");
 }
+
+#[test]
+fn base_fallback_replaces_held_residual_steps_by_the_base_step_and_never_breaks_a_limit() {
+    let robot = robot();
+    let residual = |base_fallback| EnvConfig {
+        action_base: ActionBase::JointLinear,
+        base_fallback,
+        ..EnvConfig::default()
+    };
+    let mut fb = DualArmEnv::new(Arc::clone(&robot), &residual(true), 0, 1.0).unwrap();
+    // Twins restored to fb's state every cycle: the same residuals without the fallback, and
+    // the base alone (zero residuals).
+    let mut held = DualArmEnv::new(Arc::clone(&robot), &residual(false), 0, 1.0).unwrap();
+    let mut base = DualArmEnv::new(Arc::clone(&robot), &residual(false), 0, 1.0).unwrap();
+    let tasks = sample_tasks(&robot, &sampler(Scenario::Random), 1.0, 40, 21).unwrap();
+    let c = Curriculum::final_values(EnvConfig::default().curriculum);
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let (mut fell_back_limit, mut fell_back_collision, mut free) = (0, 0, 0);
+    for task in &tasks {
+        fb.start_round(*task);
+        for _ in 0..300 {
+            if fb.round_over() {
+                break;
+            }
+            let snapshot = fb.snapshot();
+            held.restore(&snapshot);
+            base.restore(&snapshot);
+            // Full-size residuals push joints into limits and arms into each other.
+            let policy: [[f32; 8]; 2] =
+                std::array::from_fn(|_| std::array::from_fn(|_| rng.random_range(-1.0..=1.0)));
+            let h = held.step(&policy, &c).unwrap();
+            let b = base.step(&[[0.0; 8]; 2], &c).unwrap();
+            let before = [*fb.joints(ArmSide::Right), *fb.joints(ArmSide::Left)];
+            let f = fb.step(&policy, &c).unwrap();
+            for (i, side) in [ArmSide::Right, ArmSide::Left].into_iter().enumerate() {
+                let (fs, hs, bs) = match side {
+                    ArmSide::Right => (&f.right, &h.right, &b.right),
+                    ArmSide::Left => (&f.left, &h.left, &b.left),
+                };
+                let q = *fb.joints(side);
+                assert!(robot.arm(side).within_limits(&q), "{q:?}");
+                // The fallback never moves an arm into a collision.
+                assert!(
+                    !fs.collision_indices.iter().any(|&ci| ci > 1.0) || q == before[i],
+                    "{:?}",
+                    fs.collision_indices
+                );
+                let held_there = *held.joints(side) == before[i];
+                let holds = hs.events.reach || hs.events.joint_limit || hs.events.self_collision;
+                if !(held_there && holds) || q == before[i] {
+                    // Nothing to fall back from, or no step to fall back to: as without it.
+                    free += usize::from(!holds);
+                    if !holds && !f.left.events.self_collision && !f.right.events.self_collision {
+                        assert_eq!(q, *held.joints(side));
+                    }
+                    continue;
+                }
+                // Held without the fallback, moving with it: the base's own step, penalised.
+                assert_eq!(fs.reward, -8.0);
+                assert!(fs.events.any());
+                if !bs.events.self_collision {
+                    assert_eq!(q, *base.joints(side), "{side:?}");
+                }
+                if hs.events.self_collision {
+                    fell_back_collision += 1;
+                } else {
+                    fell_back_limit += 1;
+                }
+            }
+        }
+    }
+    eprintln!(
+        "fallbacks: {fell_back_limit} after reach/joint limit, {fell_back_collision} after \
+         self-collision; {free} free arm-cycles"
+    );
+    assert!(fell_back_limit >= 20 && fell_back_collision >= 5 && free >= 1000);
+}
