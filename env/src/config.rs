@@ -105,6 +105,10 @@ impl Default for ObservationGroups {
 pub struct RewardConfig {
     /// Keep the constant −1 of eq. 20 (default: true; off for the Table 8 ablation).
     pub constant_term: bool,
+    /// Keep R_ang of eq. 22, the term that pays for heading straight at the target (default:
+    /// true; not a Table 8 ablation: for testing what that incentive does on a robot whose
+    /// straight tool lines run into joint limits).
+    pub angle_term: bool,
     /// Reward of a cycle with any event, replacing R_d (default: −8).
     pub event_penalty: f64,
     /// β of a penalty −β·mean(a²) on the policy's own clipped action, subtracted in every cycle,
@@ -118,6 +122,7 @@ impl Default for RewardConfig {
     fn default() -> Self {
         Self {
             constant_term: true,
+            angle_term: true,
             event_penalty: -8.0,
             action_penalty: 0.0,
         }

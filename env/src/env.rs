@@ -824,6 +824,10 @@ impl DualArmEnv {
                 &s.target_quat,
                 self.config.reward.constant_term,
             );
+            if !self.config.reward.angle_term {
+                dense[i].total -= dense[i].r_ang;
+                dense[i].r_ang = 0.0;
+            }
             let base = if proposals[i].events.any() {
                 self.config.reward.event_penalty
             } else {

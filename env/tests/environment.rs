@@ -310,6 +310,44 @@ fn the_action_penalty_is_subtracted_in_event_and_free_cycles() {
 }
 
 #[test]
+fn without_the_angle_term_the_reward_is_r_pos_plus_r_quat_minus_one() {
+    let robot = robot();
+    let mut far = middle(&robot.right);
+    far[1] += 0.4;
+    let start = task(
+        &robot,
+        middle(&robot.right),
+        middle(&robot.left),
+        far,
+        middle(&robot.left),
+    );
+    let config = |angle_term: bool| {
+        let mut c = EnvConfig::default();
+        c.reward.angle_term = angle_term;
+        c
+    };
+    let mut with = DualArmEnv::new(Arc::clone(&robot), &config(true), 4, 0.5).unwrap();
+    let mut without = DualArmEnv::new(Arc::clone(&robot), &config(false), 4, 0.5).unwrap();
+    with.start_round(start);
+    without.start_round(start);
+    // A sideways move: cos θ_v is neither 0 nor 1, so R_ang is neither 0 nor −R_pos.
+    let action = [0.2, -0.1, 1.0, 0.0, 0.05, 0.0, 0.0, -0.4];
+    let a = with.step(&[action, ZERO], &final_curriculum()).unwrap();
+    let b = without.step(&[action, ZERO], &final_curriculum()).unwrap();
+    assert!(!a.right.events.any(), "{:?}", a.right.events);
+    assert!(a.right.dense.r_ang.abs() > 1e-3, "{:?}", a.right.dense);
+    assert_eq!(b.right.dense.r_ang, 0.0);
+    let expected = -b.right.pos_error_m + b.right.dense.r_quat - 1.0;
+    assert!((f64::from(b.right.reward) - expected).abs() < 1e-5);
+    let gap = f64::from(a.right.reward) - f64::from(b.right.reward);
+    assert!(
+        (gap - a.right.dense.r_ang).abs() < 1e-5,
+        "{gap} vs {:?}",
+        a.right.dense
+    );
+}
+
+#[test]
 fn a_reached_arm_waits_for_the_other_and_the_round_ends_when_both_reach() {
     let robot = robot();
     let (mr, ml) = (middle(&robot.right), middle(&robot.left));
