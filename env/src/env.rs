@@ -22,7 +22,7 @@ use crate::curriculum::Curriculum;
 use crate::kinematics::ArmFk;
 use crate::observation::{FULL_OBS_DIM, ObsInput, ObservationSpec};
 use crate::planners::base_action;
-use crate::reward::{DenseReward, dense_reward, quat_distance};
+use crate::reward::{DenseReward, action_penalty, dense_reward, quat_distance};
 use crate::robot::{ArmModel, ArmSide, DualArmRobot};
 use crate::task::{Task, TaskError, TaskSampler, arm_capsules};
 use crate::world::{DynamicWorld, WorldError};
@@ -676,13 +676,7 @@ impl DualArmEnv {
             }
         }
         let beta = self.config.reward.action_penalty;
-        let penalties = actions.map(|a| {
-            beta * a
-                .iter()
-                .map(|v| f64::from(v.clamp(-1.0, 1.0)).powi(2))
-                .sum::<f64>()
-                / a.len() as f64
-        });
+        let penalties = actions.map(|a| action_penalty(beta, &a));
         self.apply(
             curriculum,
             penalties,
@@ -822,12 +816,8 @@ impl DualArmEnv {
                 &s.target_tool.translation.vector,
                 &s.quat,
                 &s.target_quat,
-                self.config.reward.constant_term,
+                &self.config.reward,
             );
-            if !self.config.reward.angle_term {
-                dense[i].total -= dense[i].r_ang;
-                dense[i].r_ang = 0.0;
-            }
             let base = if proposals[i].events.any() {
                 self.config.reward.event_penalty
             } else {

@@ -4,6 +4,8 @@
 
 use nalgebra::Vector3;
 
+use crate::config::RewardConfig;
+
 /// Below this length (m) a displacement has no direction: cos θ_v = 0 (SPEC §5).
 pub const MIN_DIRECTION_LENGTH_M: f64 = 1e-9;
 
@@ -53,19 +55,23 @@ pub fn quat_distance(q: &[f64; 4], q_tar: &[f64; 4]) -> f64 {
     quat_norm_diff(q, q_tar, 1.0).min(quat_norm_diff(q, q_tar, -1.0))
 }
 
-/// Eqs. 20–24 for one arm after one cycle.
+/// Eqs. 20–24 for one arm after one cycle, with the terms `terms` switches on (R_ang, the −1).
 pub fn dense_reward(
     p_prev: &Vector3<f64>,
     p: &Vector3<f64>,
     p_tar: &Vector3<f64>,
     q: &[f64; 4],
     q_tar: &[f64; 4],
-    constant_term: bool,
+    terms: &RewardConfig,
 ) -> DenseReward {
     let r_pos = -(p_tar - p).norm();
-    let r_ang = -(r_pos * cos_theta_v(p_prev, p, p_tar) + r_pos) / 2.0;
+    let r_ang = if terms.angle_term {
+        -(r_pos * cos_theta_v(p_prev, p, p_tar) + r_pos) / 2.0
+    } else {
+        0.0
+    };
     let r_quat = orientation_reward(q, q_tar);
-    let constant = if constant_term { -1.0 } else { 0.0 };
+    let constant = if terms.constant_term { -1.0 } else { 0.0 };
     DenseReward {
         r_pos,
         r_ang,
@@ -74,9 +80,25 @@ pub fn dense_reward(
     }
 }
 
+/// The action penalty β·mean(clip(a)²) of `[env.reward] action_penalty` (0 when β = 0).
+pub fn action_penalty(beta: f64, action: &[f32; 8]) -> f64 {
+    let sum: f64 = action
+        .iter()
+        .map(|v| f64::from(v.clamp(-1.0, 1.0)).powi(2))
+        .sum();
+    beta * sum / action.len() as f64
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn terms(constant_term: bool) -> RewardConfig {
+        RewardConfig {
+            constant_term,
+            ..RewardConfig::default()
+        }
+    }
 
     const ORTHO_VALUE: f64 = -(2.0 * std::f64::consts::SQRT_2 - 2.0);
 
@@ -84,7 +106,7 @@ mod tests {
     fn at_the_target_position_and_orientation_terms_vanish() {
         let p = Vector3::new(0.3, -0.2, 0.9);
         let q = [0.5, 0.5, -0.5, 0.5];
-        let r = dense_reward(&p, &p, &p, &q, &q, true);
+        let r = dense_reward(&p, &p, &p, &q, &q, &terms(true));
         assert_eq!(r.r_pos, 0.0);
         assert_eq!(r.r_quat, 0.0);
         assert_eq!(r.total, -1.0);
@@ -96,7 +118,7 @@ mod tests {
         let tar = Vector3::new(0.3, 0.4, 0.0);
         let p = prev + (tar - prev) * 0.01;
         let q = [1.0, 0.0, 0.0, 0.0];
-        let r = dense_reward(&prev, &p, &tar, &q, &q, false);
+        let r = dense_reward(&prev, &p, &tar, &q, &q, &terms(false));
         // cos θ_v = 1 ⇒ R_ang = −R_pos.
         assert!((r.r_pos + r.r_ang).abs() < 1e-15, "{r:?}");
         assert!((r.r_pos + 0.495).abs() < 1e-12);
@@ -113,7 +135,7 @@ mod tests {
             &tar,
             &[1.0, 0.0, 0.0, 0.0],
             &[1.0, 0.0, 0.0, 0.0],
-            true,
+            &terms(true),
         );
         assert!(r.r_ang.abs() < 1e-15, "{r:?}");
         assert!((r.r_pos + 0.51).abs() < 1e-12);
@@ -129,7 +151,7 @@ mod tests {
             &tar,
             &[1.0, 0.0, 0.0, 0.0],
             &[1.0, 0.0, 0.0, 0.0],
-            true,
+            &terms(true),
         );
         assert!((r.r_ang - 0.1).abs() < 1e-15);
     }
