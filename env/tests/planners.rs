@@ -9,7 +9,7 @@ use dual_arm_env::config::{ActionBase, EnvConfig, Scenario};
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::DualArmEnv;
 use dual_arm_env::planners::{
-    Command, EpisodeOptions, JointLinear, Planner, RrtConfig, RrtConnect, SPEED_MARGIN,
+    EpisodeOptions, JointLinear, JointLinearTool, Planner, RrtConfig, RrtConnect, SPEED_MARGIN,
     WorkspaceLinear, base_action, guide_goal, joint_linear_action, plan_rrt_connect, run_episode,
     sample_tasks, sync_step,
 };
@@ -354,24 +354,6 @@ fn planners_are_named_as_on_the_command_line() {
     assert_eq!(RrtConnect::default().name(), "rrt-connect");
 }
 
-/// The guide as a planner, to run it through the episode runner.
-struct Guide;
-
-impl Planner for Guide {
-    fn name(&self) -> &str {
-        "guide"
-    }
-    fn plan(&mut self, _env: &DualArmEnv, _task: &Task) -> bool {
-        true
-    }
-    fn command(&mut self, env: &DualArmEnv) -> Command {
-        Command::Actions([
-            joint_linear_action(env, ArmSide::Right),
-            joint_linear_action(env, ArmSide::Left),
-        ])
-    }
-}
-
 #[test]
 fn guide_action_replays_the_joint_linear_step_through_the_ik() {
     let robot = robot();
@@ -446,7 +428,7 @@ fn guide_reaches_most_training_targets_at_the_starting_tolerances() {
             &mut env,
             task,
             i,
-            &mut Guide,
+            &mut JointLinearTool,
             &start,
             EpisodeOptions::default(),
         )
