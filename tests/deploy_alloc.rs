@@ -3,32 +3,12 @@
 
 mod deploy_common;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use deploy_common::{scratch, shipped_bundle};
+use dual_arm_env::alloc_count::{CountingAllocator, allocations_on_this_thread};
 use dual_arm_sac::deploy::{Planner, ToolTarget};
 
-struct Counting;
-
-thread_local! {
-    // Counted per thread: the code under test runs on the test's thread, while the harness's own
-    // thread may allocate at any time (it did, 4 times, on a loaded machine).
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 #[test]
 fn planner_steps_allocate_nothing() {
@@ -55,14 +35,14 @@ fn planner_steps_allocate_nothing() {
         .step(&joints[0], &joints[1], &targets[0][0], &targets[0][1])
         .unwrap();
     joints = [out.right.joint_targets_rad, out.left.joint_targets_rad];
-    let before = ALLOCATIONS.with(Cell::get);
+    let before = allocations_on_this_thread();
     for cycle in 0..1_000 {
         // A new target pair every 100 cycles.
         let t = &targets[(cycle / 100) % 2];
         let out = planner.step(&joints[0], &joints[1], &t[0], &t[1]).unwrap();
         joints = [out.right.joint_targets_rad, out.left.joint_targets_rad];
     }
-    let allocated = ALLOCATIONS.with(Cell::get) - before;
+    let allocated = allocations_on_this_thread() - before;
     assert_eq!(
         allocated, 0,
         "{allocated} heap allocations in 1000 planner cycles"

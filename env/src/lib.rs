@@ -2,6 +2,7 @@
 //! environment the SAC agents train in. Knows nothing of Burn or tensors: its boundary is plain
 //! arrays and the crate's own structs.
 
+pub mod alloc_count;
 pub mod capsule;
 pub mod collision;
 pub mod config;

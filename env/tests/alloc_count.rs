@@ -1,35 +1,16 @@
 //! The kinematic env step allocates nothing on the heap (counted by a global allocator).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::path::PathBuf;
 use std::sync::Arc;
 
 use dual_arm_env::DualArmRobot;
+use dual_arm_env::alloc_count::{CountingAllocator, allocations_on_this_thread};
 use dual_arm_env::config::EnvConfig;
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::DualArmEnv;
 
-struct Counting;
-
-thread_local! {
-    // Counted per thread: the code under test runs on the test's thread, while the harness's own
-    // thread may allocate at any time (it did, 4 times, on a loaded machine).
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 #[test]
 fn kinematic_steps_and_resets_allocate_nothing() {
@@ -45,7 +26,7 @@ fn kinematic_steps_and_resets_allocate_nothing() {
         [0.7, -0.2, 0.4, 0.1, -0.3, 0.2, 0.5, -0.6f32],
         [-0.5, 0.3, 0.2, -0.1, 0.4, 0.0, -0.2, 0.9],
     ];
-    let before = ALLOCATIONS.with(Cell::get);
+    let before = allocations_on_this_thread();
     let mut rounds = 0;
     for _ in 0..2_000 {
         let r = env.step(&actions, &curriculum).unwrap();
@@ -54,7 +35,7 @@ fn kinematic_steps_and_resets_allocate_nothing() {
             rounds += 1;
         }
     }
-    let allocated = ALLOCATIONS.with(Cell::get) - before;
+    let allocated = allocations_on_this_thread() - before;
     assert!(rounds >= 30, "{rounds} rounds");
     assert_eq!(allocated, 0, "{allocated} heap allocations in 2000 steps");
 }
