@@ -1,7 +1,12 @@
 //! The training command's contracts: a smoke run leaves its outputs, resume equals an
 //! uninterrupted run, a NaN loss stops training with the last checkpoint intact.
 
+use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use dual_arm_env::vec_env::VecEnv;
+use dual_arm_env::{ArmSide, DualArmRobot};
 
 use dual_arm_sac::sac::{Agent, DualAgents, ReplaySet};
 use dual_arm_sac::train::metrics::{IntervalRow, read_metrics};
@@ -116,8 +121,20 @@ fn smoke_guided() -> TrainConfig {
 
 #[test]
 fn resuming_equals_an_uninterrupted_run() {
-    let config = smoke_guided();
-    let whole = fresh_dir("whole");
+    resume_equals_whole(&smoke_guided(), "whole", "split");
+}
+
+/// Actions held over 4 cycles: the split at step 150 falls inside held decisions.
+#[test]
+fn resuming_inside_held_actions_equals_an_uninterrupted_run() {
+    let mut config = smoke_guided();
+    config.train.action_repeat = 4;
+    resume_equals_whole(&config, "whole-repeat", "split-repeat");
+}
+
+fn resume_equals_whole(config: &TrainConfig, whole: &str, split: &str) {
+    let config = config.clone();
+    let whole = fresh_dir(whole);
     train(
         &config,
         &options(&whole, false),
@@ -125,7 +142,7 @@ fn resuming_equals_an_uninterrupted_run() {
     )
     .unwrap();
 
-    let split = fresh_dir("split");
+    let split = fresh_dir(split);
     let mut first_half = config.clone();
     first_half.train.total_steps = config.train.total_steps / 2;
     train(
@@ -158,6 +175,7 @@ fn resuming_equals_an_uninterrupted_run() {
     );
     assert_eq!(sa.curriculum, sb.curriculum);
     assert_eq!(sa.envs, sb.envs);
+    assert_eq!(sa.held, sb.held);
     let (ma, mb) = (
         read_metrics(&whole.join("metrics.csv")).unwrap(),
         read_metrics(&split.join("metrics.csv")).unwrap(),
@@ -177,6 +195,141 @@ fn resuming_equals_an_uninterrupted_run() {
     );
     std::fs::remove_dir_all(&whole).unwrap();
     std::fs::remove_dir_all(&split).unwrap();
+}
+
+/// With `train.action_repeat = 7` a replay transition is one decision held for seven cycles (fewer
+/// only where the arm's round ended). Checked by re-simulating the environments from the same seed
+/// with the stored actions held that way: every stored observation, summed reward, next
+/// observation and flag comes back, and what is left over is the checkpoint's held action.
+#[test]
+fn held_actions_become_one_transition_per_decision() {
+    const K: u64 = 7;
+    let mut config = smoke();
+    config.train.action_repeat = K;
+    let dir = fresh_dir("repeat");
+    train(
+        &config,
+        &options(&dir, false),
+        &mut dual_arm_sac::train::NoHooks,
+    )
+    .unwrap();
+    let (agents, state) = checkpoint::load(&dir.join("checkpoint"), &config.sac).unwrap();
+    let robot = Arc::new(DualArmRobot::load(&config.robot.role_map).unwrap());
+    let mut venv = VecEnv::new(robot, &config.env, config.train.seed).unwrap();
+    let (n, dim) = (venv.len(), config.sac.obs_dim);
+    let sides = [ArmSide::Right, ArmSide::Left];
+
+    // Per environment and arm: the stored transitions, oldest first, as owned values
+    // (obs, action, reward, next_obs, terminated, truncated).
+    type Stored = (Vec<f32>, Vec<f32>, f32, Vec<f32>, bool, bool);
+    let mut queues: Vec<[VecDeque<Stored>; 2]> = (0..n)
+        .map(|i| {
+            [&agents.right, &agents.left].map(|agent| {
+                let b = &agent.replay().buffers()[i];
+                (0..b.len())
+                    .rev()
+                    .map(|age| {
+                        let t = b.get(age).unwrap();
+                        let owned = (t.obs.to_vec(), t.action.to_vec(), t.reward);
+                        (
+                            owned.0,
+                            owned.1,
+                            owned.2,
+                            t.next_obs.to_vec(),
+                            t.terminated,
+                            t.truncated,
+                        )
+                    })
+                    .collect()
+            })
+        })
+        .collect();
+    // The decision being replayed: its transition (None: the one still held at the end), cycles
+    // and reward so far.
+    let mut current: Vec<[Option<(Option<Stored>, u64, f32)>; 2]> = vec![[None, None]; n];
+    let (mut full, mut short) = (0, 0);
+    for _ in 0..state.step {
+        let mut pairs = vec![[[0.0f32; 8]; 2]; n];
+        for i in 0..n {
+            for a in 0..2 {
+                let obs = venv.envs()[i].observation(sides[a])[..dim].to_vec();
+                let slot = &mut current[i][a];
+                if slot.is_none() {
+                    let next = queues[i][a].pop_front();
+                    if let Some(t) = &next {
+                        assert_eq!(t.0, obs, "decision observation, env {i} arm {a}");
+                    } else {
+                        assert_eq!(state.held[i][a].obs, obs, "held observation");
+                    }
+                    *slot = Some((next, 0, 0.0));
+                }
+                let (t, _, _) = slot.as_ref().unwrap();
+                let action = t
+                    .as_ref()
+                    .map_or(&state.held[i][a].action[..], |t| &t.1[..]);
+                pairs[i][a].copy_from_slice(action);
+            }
+        }
+        let results: Vec<_> = venv
+            .step(&pairs)
+            .unwrap()
+            .iter()
+            .map(|r| r.unwrap())
+            .collect();
+        for (i, r) in results.iter().enumerate() {
+            for (a, side) in sides.into_iter().enumerate() {
+                let step = r.arm(side);
+                if !step.active {
+                    // The decision taken for an arm that is done is never stored.
+                    current[i][a] = None;
+                    continue;
+                }
+                let (t, cycles, reward) = current[i][a].as_mut().unwrap();
+                *cycles += 1;
+                *reward += step.reward;
+                if *cycles < K && !step.terminated && !step.truncated && !r.round_ended {
+                    continue;
+                }
+                let t = t
+                    .as_ref()
+                    .expect("a transition stored for each ended decision");
+                assert_eq!(t.2, *reward, "summed reward, env {i} arm {a}");
+                assert_eq!(t.3, step.observation[..dim].to_vec(), "next observation");
+                assert_eq!((t.4, t.5), (step.terminated, step.truncated));
+                if *cycles == K {
+                    full += 1;
+                } else {
+                    short += 1;
+                }
+                current[i][a] = None;
+            }
+        }
+    }
+    for i in 0..n {
+        for a in 0..2 {
+            assert!(
+                queues[i][a].is_empty(),
+                "transitions left over, env {i} arm {a}"
+            );
+            let held = &state.held[i][a];
+            match &current[i][a] {
+                Some((None, cycles, reward)) => {
+                    assert_eq!((*cycles, *reward), (held.cycles, held.reward));
+                    assert!(*cycles < K);
+                }
+                None => assert_eq!(held.cycles, 0),
+                Some((Some(_), ..)) => panic!("a stored transition did not end, env {i} arm {a}"),
+            }
+        }
+    }
+    assert_eq!(
+        full + short,
+        state.transitions[0] + state.transitions[1],
+        "every transition replayed"
+    );
+    // Both kinds happened: decisions held for K cycles and decisions cut short by a round's end.
+    assert!(full > 100 && short > 5, "{full} full, {short} short");
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

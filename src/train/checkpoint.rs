@@ -44,6 +44,20 @@ pub struct IntervalProgress {
     pub active_cycles: [u64; 2],
 }
 
+/// A policy action being held over several cycles (`train.action_repeat`), per environment and
+/// arm: the transition it will become.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct HeldAction {
+    /// Observation at the decision.
+    pub obs: Vec<f32>,
+    /// The action held.
+    pub action: [f32; 8],
+    /// Sum of the rewards of the cycles held so far.
+    pub reward: f32,
+    /// Cycles held so far; 0: the next cycle takes a new decision.
+    pub cycles: u64,
+}
+
 /// The loop's state besides agents and replay.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LoopState {
@@ -77,6 +91,10 @@ pub struct LoopState {
     /// checkpoints written before guided exploration existed: none is).
     #[serde(default)]
     pub guided: Vec<bool>,
+    /// Each environment's held actions, right and left (absent in checkpoints written before
+    /// `train.action_repeat` existed: a decision is due in every environment).
+    #[serde(default)]
+    pub held: Vec<[HeldAction; 2]>,
 }
 
 /// A run checkpoint that cannot be written or read.
@@ -211,6 +229,7 @@ impl LoopState {
             interval: IntervalProgress::default(),
             // Drawn by the trainer, which knows the guide's share.
             guided: Vec::new(),
+            held: Vec::new(),
         }
     }
 }

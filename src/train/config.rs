@@ -31,6 +31,12 @@ pub struct TrainSection {
     pub log_every: u64,
     /// Completed rounds averaged in the "recent" success and event rates (default: 100).
     pub recent_rounds: usize,
+    /// Cycles each policy action is held in training (default: 1: a decision every 8 ms cycle).
+    /// One replay transition spans the held cycles: the observation at the decision, the action,
+    /// the sum of the held cycles' rewards and the observation after them (or at the round's
+    /// end), so `sac.gamma` is the discount per decision. Deployed and evaluated, the policies are
+    /// still queried every cycle.
+    pub action_repeat: u64,
     /// Guided exploration by the joint-linear baseline (default: off).
     pub guide: GuideConfig,
 }
@@ -85,6 +91,7 @@ impl Default for TrainSection {
             checkpoint_every: 20_000,
             log_every: 1_000,
             recent_rounds: 100,
+            action_repeat: 1,
             guide: GuideConfig::default(),
         }
     }
@@ -213,6 +220,7 @@ impl TrainConfig {
             ("update_every", t.update_every),
             ("checkpoint_every", t.checkpoint_every),
             ("log_every", t.log_every),
+            ("action_repeat", t.action_repeat),
         ] {
             if v == 0 {
                 return Err(format!("train.{key} = 0: must be at least 1"));

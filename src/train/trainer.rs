@@ -17,7 +17,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::checkpoint::{self, IntervalProgress, LoopState, RunCheckpointError};
+use super::checkpoint::{self, HeldAction, IntervalProgress, LoopState, RunCheckpointError};
 use super::config::{GuideConfig, TrainConfig};
 use super::metrics::{IntervalRow, MetricsLog, RoundRecord};
 use super::plots::{PlotError, write_learning_curves};
@@ -242,6 +242,13 @@ pub fn train(
     for (i, g) in state.guided.iter().enumerate() {
         venv.set_advances_curriculum(i, !g);
     }
+    if state.held.len() != n {
+        let due = HeldAction {
+            obs: vec![0.0; dim],
+            ..HeldAction::default()
+        };
+        state.held = vec![[due.clone(), due]; n];
+    }
     let mut buf = Buffers {
         obs: [vec![0.0; n * dim], vec![0.0; n * dim]],
         actions: [vec![0.0; n * 8], vec![0.0; n * 8]],
@@ -308,17 +315,33 @@ pub fn train(
                 }
             }
         }
-        for (i, pair) in buf.pairs.iter_mut().enumerate() {
-            for (a, action) in pair.iter_mut().enumerate() {
-                action.copy_from_slice(&buf.actions[a][i * 8..(i + 1) * 8]);
+        // A fresh action is drawn for every environment each cycle (so that the exploration
+        // stream does not depend on which decisions are due) and taken where one is.
+        for (i, (pair, held)) in buf.pairs.iter_mut().zip(&mut state.held).enumerate() {
+            for (a, (action, h)) in pair.iter_mut().zip(held.iter_mut()).enumerate() {
+                if h.cycles == 0 {
+                    h.obs.copy_from_slice(&buf.obs[a][i * dim..(i + 1) * dim]);
+                    h.action
+                        .copy_from_slice(&buf.actions[a][i * 8..(i + 1) * 8]);
+                }
+                *action = h.action;
             }
         }
         let results = venv.step(&buf.pairs)?;
         state.step += 1;
         for (i, r) in results.iter().enumerate() {
             let Some(r) = r else { continue };
-            record_step(&mut agents, &mut state, &buf, i, dim, r, &guide, &mut log)
-                .map_err(io_error(run_dir))?;
+            record_step(
+                &mut agents,
+                &mut state,
+                i,
+                dim,
+                t.action_repeat,
+                r,
+                &guide,
+                &mut log,
+            )
+            .map_err(io_error(run_dir))?;
         }
         for (i, g) in state.guided.iter().enumerate() {
             venv.set_advances_curriculum(i, !g);
@@ -440,9 +463,9 @@ fn draw_guided(guide: &GuideConfig, step: u64, rng: &mut ChaCha8Rng) -> bool {
 fn record_step(
     agents: &mut DualAgents,
     state: &mut LoopState,
-    buf: &Buffers,
     i: usize,
     dim: usize,
+    action_repeat: u64,
     r: &StepResult,
     guide: &GuideConfig,
     log: &mut MetricsLog,
@@ -460,19 +483,27 @@ fn record_step(
         progress.reward_sum[a] += f64::from(step.reward);
         state.interval.reward_sum[a] += f64::from(step.reward);
         state.interval.active_cycles[a] += 1;
+        let held = &mut state.held[i][a];
+        held.reward += step.reward;
+        held.cycles += 1;
+        if held.cycles < action_repeat && !step.terminated && !step.truncated && !r.round_ended {
+            continue;
+        }
         // Observations are finite by construction; a failure here is a bug worth stopping for.
         agent
             .replay_mut()
             .push(
                 i,
-                &buf.obs[a][i * dim..(i + 1) * dim],
-                &buf.actions[a][i * 8..(i + 1) * 8],
-                step.reward,
+                &held.obs,
+                &held.action,
+                held.reward,
                 &step.observation[..dim],
                 step.terminated,
                 step.truncated,
             )
             .map_err(std::io::Error::other)?;
+        held.reward = 0.0;
+        held.cycles = 0;
         state.transitions[a] += 1;
     }
     if r.round_ended {
