@@ -113,6 +113,29 @@ fn broken_configs_fail_naming_the_file_and_the_key() {
             "base_fallback",
         ),
         (
+            "fallback-step-without-fallback.toml",
+            smoke.replace("max_steps = 60", "max_steps = 60\nfallback_step = \"joint\""),
+            "fallback_step",
+        ),
+        (
+            "bad-fallback-step.toml",
+            smoke.replace(
+                "max_steps = 60",
+                "max_steps = 60\naction_base = \"joint-linear\"\nbase_fallback = true\nfallback_step = \"ik\"",
+            ),
+            "fallback_step",
+        ),
+        (
+            "bad-mean-action-penalty.toml",
+            smoke.replace("[sac]", "[sac]\nmean_action_penalty = -1.0"),
+            "mean_action_penalty",
+        ),
+        (
+            "zero-action-repeat.toml",
+            smoke.replace("[train]", "[train]\naction_repeat = 0"),
+            "action_repeat",
+        ),
+        (
             "bad-action-penalty.toml",
             smoke.replace("[sac]", "[env.reward]\naction_penalty = -0.5\n\n[sac]"),
             "reward.action_penalty",

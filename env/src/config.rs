@@ -41,6 +41,21 @@ pub enum ActionBase {
     JointLinear,
 }
 
+/// The step an arm makes instead of a held residual step (`env.fallback_step`, with
+/// `env.base_fallback`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FallbackStep {
+    /// The base's tool action through the IK, as a residual of zero. Near a singularity the IK's
+    /// solution can leave the joint limits, and the arm is then held after all.
+    #[default]
+    Tool,
+    /// The base's joint step itself (the joint-linear step, slowed as its tool action is): a
+    /// straight joint line between two in-limit configurations never leaves the limits and needs
+    /// no IK, so only self-collision can hold it.
+    Joint,
+}
+
 /// Which task sampler starts each round.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -273,6 +288,9 @@ pub struct EnvConfig {
     /// still reported and penalised (default: false). A held state does not change, so a
     /// deterministic policy held once is held for good; the fallback keeps the arm moving.
     pub base_fallback: bool,
+    /// With `base_fallback`: which base step replaces a held one, `tool` or `joint` (default:
+    /// tool, what runs before this key existed used).
+    pub fallback_step: FallbackStep,
     /// Observation groups switched on (default: all).
     pub observation: ObservationGroups,
     /// Reward switches (default: paper).
@@ -302,6 +320,7 @@ impl Default for EnvConfig {
             action_base: ActionBase::None,
             residual_scale: 1.0,
             base_fallback: false,
+            fallback_step: FallbackStep::Tool,
             observation: ObservationGroups::default(),
             reward: RewardConfig::default(),
             curriculum: CurriculumConfig::default(),
@@ -363,6 +382,12 @@ impl EnvConfig {
             "base_fallback",
             self.base_fallback,
             "needs an action base (action_base = \"joint-linear\")",
+        )?;
+        check(
+            self.base_fallback || self.fallback_step == FallbackStep::default(),
+            "fallback_step",
+            format!("{:?}", self.fallback_step).to_lowercase(),
+            "has no effect without base_fallback = true",
         )?;
         check(
             self.max_steps >= 1,

@@ -17,11 +17,11 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::collision::{CollisionHits, PairDistances, collision_indices};
-use crate::config::{ActionBase, EnvConfig, Scenario, SimMode};
+use crate::config::{ActionBase, EnvConfig, FallbackStep, Scenario, SimMode};
 use crate::curriculum::Curriculum;
 use crate::kinematics::ArmFk;
 use crate::observation::{FULL_OBS_DIM, ObsInput, ObservationSpec};
-use crate::planners::base_action;
+use crate::planners::{base_action, base_joint_step};
 use crate::reward::{DenseReward, action_penalty, dense_reward, quat_distance};
 use crate::robot::{ArmModel, ArmSide, DualArmRobot};
 use crate::task::{Task, TaskError, TaskSampler, arm_capsules};
@@ -563,7 +563,7 @@ impl DualArmEnv {
         if !c.base_fallback || corrected.moves {
             return corrected;
         }
-        let fallback = self.propose_tool(side, &base.map(f64::from));
+        let fallback = self.base_step(side, &base);
         if !fallback.moves {
             return corrected;
         }
@@ -578,7 +578,15 @@ impl DualArmEnv {
         if !c.base_fallback || c.action_base == ActionBase::None {
             return None;
         }
-        Some(self.propose_tool(side, &base_action(self, side).map(f64::from)))
+        Some(self.base_step(side, &base_action(self, side)))
+    }
+
+    /// The base's step by itself (`base` is its tool action), as `env.fallback_step` says.
+    fn base_step(&self, side: ArmSide, base: &[f32; 8]) -> Proposal {
+        match self.config.fallback_step {
+            FallbackStep::Tool => self.propose_tool(side, &base.map(f64::from)),
+            FallbackStep::Joint => self.check_joints(side, base_joint_step(self, side)),
+        }
     }
 
     /// One clipped tool action → desired pose → IK → [`Self::check_joints`].

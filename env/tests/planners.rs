@@ -5,13 +5,13 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use dual_arm_env::config::{ActionBase, EnvConfig, Scenario};
+use dual_arm_env::config::{ActionBase, EnvConfig, FallbackStep, Scenario};
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::DualArmEnv;
 use dual_arm_env::planners::{
     EpisodeOptions, JointLinear, JointLinearTool, Planner, RrtConfig, RrtConnect, SPEED_MARGIN,
-    WorkspaceLinear, base_action, guide_goal, joint_linear_action, plan_rrt_connect, run_episode,
-    sample_tasks, sync_step,
+    WorkspaceLinear, base_action, base_joint_step, guide_goal, joint_linear_action,
+    plan_rrt_connect, run_episode, sample_tasks, sync_step,
 };
 use dual_arm_env::task::{ArmTask, Task, TaskSampler, fixed_tool_rotation, pair_in_collision};
 use dual_arm_env::{ArmModel, ArmSide, DualArmRobot};
@@ -482,10 +482,26 @@ fn joint_linear_action_base_adds_the_guide_step_to_the_policy_action() {
 
 #[test]
 fn base_fallback_replaces_held_residual_steps_by_the_base_step_and_never_breaks_a_limit() {
+    fallback_replaces_held_steps(FallbackStep::Tool);
+}
+
+/// With the base's joint step as the fallback an arm is never held by a joint limit or the
+/// reach: only self-collision holds it.
+#[test]
+fn joint_step_fallback_is_the_joint_linear_step_and_only_collisions_hold_it() {
+    fallback_replaces_held_steps(FallbackStep::Joint);
+}
+
+fn fallback_replaces_held_steps(step: FallbackStep) {
     let robot = robot();
     let residual = |base_fallback| EnvConfig {
         action_base: ActionBase::JointLinear,
         base_fallback,
+        fallback_step: if base_fallback {
+            step
+        } else {
+            FallbackStep::default()
+        },
         ..EnvConfig::default()
     };
     let mut fb = DualArmEnv::new(Arc::clone(&robot), &residual(true), 0, 1.0).unwrap();
@@ -497,6 +513,7 @@ fn base_fallback_replaces_held_residual_steps_by_the_base_step_and_never_breaks_
     let c = Curriculum::final_values(EnvConfig::default().curriculum);
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let (mut fell_back_limit, mut fell_back_collision, mut free) = (0, 0, 0);
+    let mut held_by_collision = 0;
     for task in &tasks {
         fb.start_round(*task);
         for _ in 0..300 {
@@ -512,6 +529,7 @@ fn base_fallback_replaces_held_residual_steps_by_the_base_step_and_never_breaks_
             let h = held.step(&policy, &c).unwrap();
             let b = base.step(&[[0.0; 8]; 2], &c).unwrap();
             let before = [*fb.joints(ArmSide::Right), *fb.joints(ArmSide::Left)];
+            let joint_step = [ArmSide::Right, ArmSide::Left].map(|s| base_joint_step(&fb, s));
             let f = fb.step(&policy, &c).unwrap();
             for (i, side) in [ArmSide::Right, ArmSide::Left].into_iter().enumerate() {
                 let (fs, hs, bs) = match side {
@@ -528,7 +546,17 @@ fn base_fallback_replaces_held_residual_steps_by_the_base_step_and_never_breaks_
                 );
                 let held_there = *held.joints(side) == before[i];
                 let holds = hs.events.reach || hs.events.joint_limit || hs.events.self_collision;
-                if !(held_there && holds) || q == before[i] {
+                if step == FallbackStep::Joint && held_there && holds && q == before[i] {
+                    assert!(
+                        fs.events.self_collision,
+                        "{side:?} held without a collision"
+                    );
+                    held_by_collision += 1;
+                }
+                // Held in the twin only because the other arm was: that arm fell back here and
+                // this one made its own step.
+                let own = fs.events.reach || fs.events.joint_limit || fs.events.self_collision;
+                if !(held_there && holds && own) || q == before[i] {
                     // Nothing to fall back from, or no step to fall back to: as without it.
                     free += usize::from(!holds);
                     if !holds && !f.left.events.self_collision && !f.right.events.self_collision {
@@ -539,8 +567,12 @@ fn base_fallback_replaces_held_residual_steps_by_the_base_step_and_never_breaks_
                 // Held without the fallback, moving with it: the base's own step, penalised.
                 assert_eq!(fs.reward, -8.0);
                 assert!(fs.events.any());
-                if !bs.events.self_collision {
-                    assert_eq!(q, *base.joints(side), "{side:?}");
+                match step {
+                    FallbackStep::Tool if !bs.events.self_collision => {
+                        assert_eq!(q, *base.joints(side), "{side:?}")
+                    }
+                    FallbackStep::Tool => {}
+                    FallbackStep::Joint => assert_eq!(q, joint_step[i], "{side:?}"),
                 }
                 if hs.events.self_collision {
                     fell_back_collision += 1;
@@ -551,8 +583,8 @@ fn base_fallback_replaces_held_residual_steps_by_the_base_step_and_never_breaks_
         }
     }
     eprintln!(
-        "fallbacks: {fell_back_limit} after reach/joint limit, {fell_back_collision} after \
-         self-collision; {free} free arm-cycles"
+        "{step:?} fallbacks: {fell_back_limit} after reach/joint limit, {fell_back_collision} \
+         after self-collision; {free} free arm-cycles; {held_by_collision} held by a collision"
     );
     assert!(fell_back_limit >= 20 && fell_back_collision >= 5 && free >= 1000);
 }

@@ -56,6 +56,15 @@ pub fn base_action(env: &DualArmEnv, side: ArmSide) -> [f32; 8] {
     joint_linear_action(env, side)
 }
 
+/// The base's step as joints (`env.fallback_step = "joint"`): the joint-linear step toward
+/// [`guide_goal`], shortened by the factor that keeps its tool action within [-1, 1], so that it
+/// moves no faster than [`base_action`] does.
+pub fn base_joint_step(env: &DualArmEnv, side: ArmSide) -> [f64; 7] {
+    let (_, next, shrink) = joint_step(env, side, guide_goal(env, side));
+    let current = env.joints(side);
+    std::array::from_fn(|i| current[i] + (next[i] - current[i]) * shrink)
+}
+
 /// The tool action that moves `side` one joint-linear step toward `goal`.
 ///
 /// The step's tool displacement, quaternion change and arm-angle change are divided by the action
@@ -63,6 +72,11 @@ pub fn base_action(env: &DualArmEnv, side: ArmSide) -> [f32; 8] {
 /// the tool keeps the joint line's direction and only slows down (tool speed, not joint speed, is
 /// what the action space bounds). An arm at its goal gets the zero action.
 fn joint_step_action(env: &DualArmEnv, side: ArmSide, goal: &[f64; 7]) -> [f32; 8] {
+    joint_step(env, side, goal).0
+}
+
+/// The tool action of [`joint_step_action`], the unshortened joint step and the shortening factor.
+fn joint_step(env: &DualArmEnv, side: ArmSide, goal: &[f64; 7]) -> ([f32; 8], [f64; 7], f64) {
     let c = env.config();
     let arm = env.robot().arm(side);
     let current = env.joints(side);
@@ -89,7 +103,7 @@ fn joint_step_action(env: &DualArmEnv, side: ArmSide, goal: &[f64; 7]) -> [f32; 
     a[7] = dphi / (std::f64::consts::PI * c.action_arm_angle_scale);
     let largest = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let shrink = if largest > 1.0 { 1.0 / largest } else { 1.0 };
-    a.map(|v| (v * shrink) as f32)
+    (a.map(|v| (v * shrink) as f32), next, shrink)
 }
 
 /// `a` wrapped into (−π, π].
