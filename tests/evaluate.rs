@@ -232,3 +232,42 @@ fn baselines_ignore_a_residual_checkpoints_action_base() {
     let base = &a.records[0].1;
     assert!(base.iter().filter(|e| e.success).count() >= 4);
 }
+
+#[test]
+fn sac_base_is_the_residual_base_alone_and_needs_an_action_base() {
+    // Zero residuals through the residual config's safety layer: without the fallback exactly the
+    // base written as tool actions, `joint-linear-tool` under the plain config.
+    let robot = robot();
+    let plain = EnvConfig {
+        max_steps: 1000,
+        ..EnvConfig::default()
+    };
+    let residual = EnvConfig {
+        action_base: ActionBase::JointLinear,
+        residual_scale: 0.1,
+        ..plain.clone()
+    };
+    let spec = TaskListSpec {
+        scenario: Scenario::Random,
+        tasks: 8,
+        seed: 5,
+        trajectory_tasks: 0,
+    };
+    let strip = |r: &[EpisodeRecord]| r.iter().map(|e| e.without_timing()).collect::<Vec<_>>();
+    let tool =
+        evaluate_scenario(&robot, &plain, spec, &[PlannerKind::JointLinearTool], None).unwrap();
+    let base = evaluate_scenario(&robot, &residual, spec, &[PlannerKind::SacBase], None).unwrap();
+    assert_eq!(strip(&tool.records[0].1), strip(&base.records[0].1));
+    assert_eq!(base.summaries[0].planner, "sac-base");
+
+    let options = EvalOptions {
+        planners: vec![PlannerKind::SacBase],
+        config: PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("configs/paper-cpu.toml"),
+        tasks: 1,
+        out_dir: std::env::temp_dir().join("dual-arm-eval-never"),
+        ..EvalOptions::default()
+    };
+    let e = evaluate(&options).unwrap_err();
+    assert!(matches!(e, EvalError::NoActionBase), "{e}");
+    assert!(e.to_string().contains("action_base"), "{e}");
+}

@@ -16,6 +16,7 @@ enum PlannerArg {
     WorkspaceLinear,
     RrtConnect,
     JointLinearTool,
+    SacBase,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -85,6 +86,7 @@ fn run() -> Result<()> {
             PlannerArg::WorkspaceLinear => PlannerKind::WorkspaceLinear,
             PlannerArg::RrtConnect => PlannerKind::RrtConnect,
             PlannerArg::JointLinearTool => PlannerKind::JointLinearTool,
+            PlannerArg::SacBase => PlannerKind::SacBase,
         };
         if !planners.contains(&kind) {
             planners.push(kind);

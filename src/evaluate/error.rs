@@ -20,6 +20,11 @@ pub enum EvalError {
     /// `sac` was asked for without `--checkpoint`.
     #[error("planner sac needs a checkpoint (--checkpoint RUN_DIR)")]
     MissingCheckpoint,
+    /// `sac-base` was asked for with a config that has no action base.
+    #[error(
+        "planner sac-base needs a config with an action base (env.action_base = \"joint-linear\")"
+    )]
+    NoActionBase,
     /// The checkpoint directory has no agents.
     #[error("checkpoint {path}: {message}")]
     Checkpoint {

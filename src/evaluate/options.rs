@@ -19,15 +19,20 @@ pub enum PlannerKind {
     RrtConnect,
     /// Joint-linear written as tool actions through the IK: the residual policies' base alone.
     JointLinearTool,
+    /// The learned planner with zero residuals: the config's action base through the same
+    /// safety layer as `sac` (`base_fallback` and `fallback_step` included), i.e. what the
+    /// policies add to. Needs `env.action_base`.
+    SacBase,
 }
 
 impl PlannerKind {
     /// Every planner, in table order.
-    pub const ALL: [PlannerKind; 5] = [
+    pub const ALL: [PlannerKind; 6] = [
         PlannerKind::JointLinear,
         PlannerKind::JointLinearTool,
         PlannerKind::WorkspaceLinear,
         PlannerKind::RrtConnect,
+        PlannerKind::SacBase,
         PlannerKind::Sac,
     ];
 
@@ -39,6 +44,7 @@ impl PlannerKind {
             PlannerKind::WorkspaceLinear => "workspace-linear",
             PlannerKind::RrtConnect => "rrt-connect",
             PlannerKind::JointLinearTool => "joint-linear-tool",
+            PlannerKind::SacBase => "sac-base",
         }
     }
 
@@ -51,6 +57,9 @@ impl PlannerKind {
             PlannerKind::RrtConnect => "RRT-Connect (offline), rrt-connect",
             PlannerKind::JointLinearTool => {
                 "Joint space as tool actions (residual base), joint-linear-tool"
+            }
+            PlannerKind::SacBase => {
+                "Residual base with the learned planner's safety layer, sac-base"
             }
         }
     }

@@ -10,15 +10,33 @@ use dual_arm_env::config::{ActionBase, EnvConfig, Scenario};
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::DualArmEnv;
 use dual_arm_env::planners::{
-    EpisodeOptions, EpisodeRecord, JointLinear, JointLinearTool, Planner, RrtConfig, RrtConnect,
-    WorkspaceLinear, run_episode, sample_tasks,
+    Command, EpisodeOptions, EpisodeRecord, JointLinear, JointLinearTool, Planner, RrtConfig,
+    RrtConnect, WorkspaceLinear, run_episode, sample_tasks,
 };
-use dual_arm_env::task::TaskSampler;
+use dual_arm_env::task::{Task, TaskSampler};
 use rayon::prelude::*;
 
 use super::report::ScenarioResults;
 use super::{EvalError, EvalOptions, PlannerKind, PlannerSummary, SacPlanner, resolve_checkpoint};
 use crate::train::TrainConfig;
+
+/// `sac-base`: zero actions, so that each arm makes its action base's step alone.
+#[derive(Clone, Copy, Debug)]
+struct ZeroResidual;
+
+impl Planner for ZeroResidual {
+    fn name(&self) -> &str {
+        "sac-base"
+    }
+
+    fn plan(&mut self, _env: &DualArmEnv, _task: &Task) -> bool {
+        true
+    }
+
+    fn command(&mut self, _env: &DualArmEnv) -> Command {
+        Command::Actions([[0.0; 8]; 2])
+    }
+}
 
 /// Everything an evaluation produced.
 #[derive(Clone, Debug)]
@@ -76,7 +94,7 @@ pub fn evaluate_scenario(
             .map(|(i, task)| -> Result<EpisodeRecord, EvalError> {
                 // Only the learned planner acts on the checkpoint's action base; every baseline
                 // commands plain actions or joints.
-                let env_cfg = if kind == PlannerKind::Sac {
+                let env_cfg = if matches!(kind, PlannerKind::Sac | PlannerKind::SacBase) {
                     env_cfg.clone()
                 } else {
                     EnvConfig {
@@ -94,6 +112,7 @@ pub fn evaluate_scenario(
                         ..RrtConfig::default()
                     })),
                     PlannerKind::Sac => Box::new(sac.ok_or(EvalError::MissingCheckpoint)?.clone()),
+                    PlannerKind::SacBase => Box::new(ZeroResidual),
                 };
                 let options = EpisodeOptions {
                     record_trajectory: i < trajectory_tasks,
@@ -146,6 +165,9 @@ pub fn evaluate(options: &EvalOptions) -> Result<EvalResults, EvalError> {
         env.max_steps = max_steps;
     }
     let robot = Arc::new(DualArmRobot::load(&config.robot.role_map)?);
+    if options.planners.contains(&PlannerKind::SacBase) && env.action_base == ActionBase::None {
+        return Err(EvalError::NoActionBase);
+    }
     let sac = if options.planners.contains(&PlannerKind::Sac) {
         let dir = ckpt.as_deref().ok_or(EvalError::MissingCheckpoint)?;
         let planner = SacPlanner::load(dir, &config)?;
