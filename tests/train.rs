@@ -197,6 +197,26 @@ fn resume_equals_whole(config: &TrainConfig, whole: &str, split: &str) {
     std::fs::remove_dir_all(&split).unwrap();
 }
 
+/// A replay transition, owned.
+#[derive(Clone, Debug)]
+struct Stored {
+    obs: Vec<f32>,
+    action: Vec<f32>,
+    reward: f32,
+    next_obs: Vec<f32>,
+    terminated: bool,
+    truncated: bool,
+}
+
+/// A decision being replayed: its stored transition (`None`: the one still held when the run
+/// stopped), cycles and summed reward so far.
+#[derive(Clone, Debug)]
+struct Replaying {
+    stored: Option<Stored>,
+    cycles: u64,
+    reward: f32,
+}
+
 /// With `train.action_repeat = 7` a replay transition is one decision held for seven cycles (fewer
 /// only where the arm's round ended). Checked by re-simulating the environments from the same seed
 /// with the stored actions held that way: every stored observation, summed reward, next
@@ -219,9 +239,7 @@ fn held_actions_become_one_transition_per_decision() {
     let (n, dim) = (venv.len(), config.sac.obs_dim);
     let sides = [ArmSide::Right, ArmSide::Left];
 
-    // Per environment and arm: the stored transitions, oldest first, as owned values
-    // (obs, action, reward, next_obs, terminated, truncated).
-    type Stored = (Vec<f32>, Vec<f32>, f32, Vec<f32>, bool, bool);
+    // Per environment and arm: the stored transitions, oldest first.
     let mut queues: Vec<[VecDeque<Stored>; 2]> = (0..n)
         .map(|i| {
             [&agents.right, &agents.left].map(|agent| {
@@ -230,23 +248,20 @@ fn held_actions_become_one_transition_per_decision() {
                     .rev()
                     .map(|age| {
                         let t = b.get(age).unwrap();
-                        let owned = (t.obs.to_vec(), t.action.to_vec(), t.reward);
-                        (
-                            owned.0,
-                            owned.1,
-                            owned.2,
-                            t.next_obs.to_vec(),
-                            t.terminated,
-                            t.truncated,
-                        )
+                        Stored {
+                            obs: t.obs.to_vec(),
+                            action: t.action.to_vec(),
+                            reward: t.reward,
+                            next_obs: t.next_obs.to_vec(),
+                            terminated: t.terminated,
+                            truncated: t.truncated,
+                        }
                     })
                     .collect()
             })
         })
         .collect();
-    // The decision being replayed: its transition (None: the one still held at the end), cycles
-    // and reward so far.
-    let mut current: Vec<[Option<(Option<Stored>, u64, f32)>; 2]> = vec![[None, None]; n];
+    let mut current: Vec<[Option<Replaying>; 2]> = vec![[None, None]; n];
     let (mut full, mut short) = (0, 0);
     for _ in 0..state.step {
         let mut pairs = vec![[[0.0f32; 8]; 2]; n];
@@ -255,18 +270,24 @@ fn held_actions_become_one_transition_per_decision() {
                 let obs = venv.envs()[i].observation(sides[a])[..dim].to_vec();
                 let slot = &mut current[i][a];
                 if slot.is_none() {
-                    let next = queues[i][a].pop_front();
-                    if let Some(t) = &next {
-                        assert_eq!(t.0, obs, "decision observation, env {i} arm {a}");
+                    let stored = queues[i][a].pop_front();
+                    if let Some(t) = &stored {
+                        assert_eq!(t.obs, obs, "decision observation, env {i} arm {a}");
                     } else {
                         assert_eq!(state.held[i][a].obs, obs, "held observation");
                     }
-                    *slot = Some((next, 0, 0.0));
+                    *slot = Some(Replaying {
+                        stored,
+                        cycles: 0,
+                        reward: 0.0,
+                    });
                 }
-                let (t, _, _) = slot.as_ref().unwrap();
-                let action = t
+                let action = slot
                     .as_ref()
-                    .map_or(&state.held[i][a].action[..], |t| &t.1[..]);
+                    .unwrap()
+                    .stored
+                    .as_ref()
+                    .map_or(&state.held[i][a].action[..], |t| &t.action[..]);
                 pairs[i][a].copy_from_slice(action);
             }
         }
@@ -284,19 +305,27 @@ fn held_actions_become_one_transition_per_decision() {
                     current[i][a] = None;
                     continue;
                 }
-                let (t, cycles, reward) = current[i][a].as_mut().unwrap();
-                *cycles += 1;
-                *reward += step.reward;
-                if *cycles < K && !step.terminated && !step.truncated && !r.round_ended {
+                let d = current[i][a].as_mut().unwrap();
+                d.cycles += 1;
+                d.reward += step.reward;
+                if d.cycles < K && !step.terminated && !step.truncated && !r.round_ended {
                     continue;
                 }
-                let t = t
+                let t = d
+                    .stored
                     .as_ref()
                     .expect("a transition stored for each ended decision");
-                assert_eq!(t.2, *reward, "summed reward, env {i} arm {a}");
-                assert_eq!(t.3, step.observation[..dim].to_vec(), "next observation");
-                assert_eq!((t.4, t.5), (step.terminated, step.truncated));
-                if *cycles == K {
+                assert_eq!(t.reward, d.reward, "summed reward, env {i} arm {a}");
+                assert_eq!(
+                    t.next_obs,
+                    step.observation[..dim].to_vec(),
+                    "next observation"
+                );
+                assert_eq!(
+                    (t.terminated, t.truncated),
+                    (step.terminated, step.truncated)
+                );
+                if d.cycles == K {
                     full += 1;
                 } else {
                     short += 1;
@@ -313,12 +342,16 @@ fn held_actions_become_one_transition_per_decision() {
             );
             let held = &state.held[i][a];
             match &current[i][a] {
-                Some((None, cycles, reward)) => {
+                Some(Replaying {
+                    stored: None,
+                    cycles,
+                    reward,
+                }) => {
                     assert_eq!((*cycles, *reward), (held.cycles, held.reward));
                     assert!(*cycles < K);
                 }
                 None => assert_eq!(held.cycles, 0),
-                Some((Some(_), ..)) => panic!("a stored transition did not end, env {i} arm {a}"),
+                Some(_) => panic!("a stored transition did not end, env {i} arm {a}"),
             }
         }
     }
