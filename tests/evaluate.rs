@@ -80,6 +80,11 @@ fn rates_and_means_of_hand_made_records() {
     );
 }
 
+/// Records without their wall-clock fields, for comparing runs.
+fn strip(records: &[EpisodeRecord]) -> Vec<EpisodeRecord> {
+    records.iter().map(|e| e.without_timing()).collect()
+}
+
 fn robot() -> Arc<DualArmRobot> {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("models/dual_arm.toml");
     Arc::new(DualArmRobot::load(&path).unwrap())
@@ -116,7 +121,6 @@ fn results_do_not_depend_on_the_thread_count_and_repeat_with_the_seed() {
     for ((ka, ra), (kb, rb)) in a.records.iter().zip(&b.records) {
         assert_eq!(ka, kb);
         assert_eq!(ra.len(), 6);
-        let strip = |r: &[EpisodeRecord]| r.iter().map(|e| e.without_timing()).collect::<Vec<_>>();
         assert_eq!(strip(ra), strip(rb), "{ka:?}");
         for (i, e) in ra.iter().enumerate() {
             assert_eq!(e.task_index, i);
@@ -225,7 +229,6 @@ fn baselines_ignore_a_residual_checkpoints_action_base() {
     let a = evaluate_scenario(&robot, &plain, spec, &planners, None).unwrap();
     let b = evaluate_scenario(&robot, &residual, spec, &planners, None).unwrap();
     for ((ka, ra), (_, rb)) in a.records.iter().zip(&b.records) {
-        let strip = |r: &[EpisodeRecord]| r.iter().map(|e| e.without_timing()).collect::<Vec<_>>();
         assert_eq!(strip(ra), strip(rb), "{ka:?}");
     }
     // The base alone reaches most of these random tasks (joint-linear through the IK).
@@ -253,7 +256,6 @@ fn sac_base_is_the_residual_base_alone_and_needs_an_action_base() {
         seed: 5,
         trajectory_tasks: 0,
     };
-    let strip = |r: &[EpisodeRecord]| r.iter().map(|e| e.without_timing()).collect::<Vec<_>>();
     let tool =
         evaluate_scenario(&robot, &plain, spec, &[PlannerKind::JointLinearTool], None).unwrap();
     let base = evaluate_scenario(&robot, &residual, spec, &[PlannerKind::SacBase], None).unwrap();

@@ -21,7 +21,7 @@ use crate::config::{ActionBase, EnvConfig, FallbackStep, Scenario, SimMode};
 use crate::curriculum::Curriculum;
 use crate::kinematics::ArmFk;
 use crate::observation::{FULL_OBS_DIM, ObsInput, ObservationSpec};
-use crate::planners::{base_action, base_joint_step};
+use crate::planners::{BaseStep, base_step};
 use crate::reward::{DenseReward, action_penalty, dense_reward, quat_distance};
 use crate::robot::{ArmModel, ArmSide, DualArmRobot};
 use crate::task::{Task, TaskError, TaskSampler, arm_capsules};
@@ -553,17 +553,18 @@ impl DualArmEnv {
         let c = &self.config;
         let (base, scale) = match c.action_base {
             ActionBase::None => return self.propose_tool(side, &action.map(f64::from)),
-            ActionBase::JointLinear => (base_action(self, side), c.residual_scale),
+            ActionBase::JointLinear => (base_step(self, side), c.residual_scale),
         };
         // The policy's own action is clipped first (as without a base), then scaled and added.
         let a: [f64; 8] = std::array::from_fn(|k| {
-            (f64::from(action[k]).clamp(-1.0, 1.0) * scale + f64::from(base[k])).clamp(-1.0, 1.0)
+            (f64::from(action[k]).clamp(-1.0, 1.0) * scale + f64::from(base.action[k]))
+                .clamp(-1.0, 1.0)
         });
         let corrected = self.propose_tool(side, &a);
         if !c.base_fallback || corrected.moves {
             return corrected;
         }
-        let fallback = self.base_step(side, &base);
+        let fallback = self.base_proposal(side, &base);
         if !fallback.moves {
             return corrected;
         }
@@ -578,14 +579,15 @@ impl DualArmEnv {
         if !c.base_fallback || c.action_base == ActionBase::None {
             return None;
         }
-        Some(self.base_step(side, &base_action(self, side)))
+        Some(self.base_proposal(side, &base_step(self, side)))
     }
 
-    /// The base's step by itself (`base` is its tool action), as `env.fallback_step` says.
-    fn base_step(&self, side: ArmSide, base: &[f32; 8]) -> Proposal {
+    /// The base's step by itself, as `env.fallback_step` says: its tool action through the IK or
+    /// its joints.
+    fn base_proposal(&self, side: ArmSide, base: &BaseStep) -> Proposal {
         match self.config.fallback_step {
-            FallbackStep::Tool => self.propose_tool(side, &base.map(f64::from)),
-            FallbackStep::Joint => self.check_joints(side, base_joint_step(self, side)),
+            FallbackStep::Tool => self.propose_tool(side, &base.action.map(f64::from)),
+            FallbackStep::Joint => self.check_joints(side, base.joints),
         }
     }
 

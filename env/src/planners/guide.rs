@@ -56,13 +56,29 @@ pub fn base_action(env: &DualArmEnv, side: ArmSide) -> [f32; 8] {
     joint_linear_action(env, side)
 }
 
-/// The base's step as joints (`env.fallback_step = "joint"`): the joint-linear step toward
-/// [`guide_goal`], shortened by the factor that keeps its tool action within [-1, 1], so that it
-/// moves no faster than [`base_action`] does.
-pub fn base_joint_step(env: &DualArmEnv, side: ArmSide) -> [f64; 7] {
-    let (_, next, shrink) = joint_step(env, side, guide_goal(env, side));
+/// The action base's step both ways, from one joint-linear step toward [`guide_goal`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BaseStep {
+    /// As a tool action ([`base_action`]): what residuals are added to.
+    pub action: [f32; 8],
+    /// As joints (`env.fallback_step = "joint"`): the joint step shortened by the factor that
+    /// keeps `action` within [-1, 1], so that it moves no faster than the tool action does.
+    pub joints: [f64; 7],
+}
+
+/// The action base's step of `side`, as a tool action and as joints.
+pub fn base_step(env: &DualArmEnv, side: ArmSide) -> BaseStep {
+    let (action, next, shrink) = joint_step(env, side, guide_goal(env, side));
     let current = env.joints(side);
-    std::array::from_fn(|i| current[i] + (next[i] - current[i]) * shrink)
+    BaseStep {
+        action,
+        joints: std::array::from_fn(|i| current[i] + (next[i] - current[i]) * shrink),
+    }
+}
+
+/// The base's step as joints: [`BaseStep::joints`].
+pub fn base_joint_step(env: &DualArmEnv, side: ArmSide) -> [f64; 7] {
+    base_step(env, side).joints
 }
 
 /// The tool action that moves `side` one joint-linear step toward `goal`.
