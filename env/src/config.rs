@@ -283,6 +283,14 @@ pub struct EnvConfig {
     /// With an action base: the policy's action is scaled by this before it is added, so that a
     /// residual can correct the base but not drown it (default: 1).
     pub residual_scale: f64,
+    /// With an action base: the residual scale where the arm is close to a collision, reached
+    /// linearly from `residual_scale` as the arm's smallest clearance to the other arm (distance
+    /// minus its Table 4 limit, over its 9 arm–arm pairs) falls from `residual_near_m` to 0 (default: none, the scale is
+    /// `residual_scale` everywhere). Far from the other arm the base needs little correction;
+    /// next to it a 10 % residual cannot steer around it.
+    pub residual_scale_near: Option<f64>,
+    /// Clearance (m) below which `residual_scale_near` starts to take over (default: 0.1).
+    pub residual_near_m: f64,
     /// With an action base: where the safety layer would hold a residual step (reach, joint limit,
     /// self-collision), the arm makes the base's own step instead if that passes; the events are
     /// still reported and penalised (default: false). A held state does not change, so a
@@ -319,6 +327,8 @@ impl Default for EnvConfig {
             parallel: Parallelism::Auto,
             action_base: ActionBase::None,
             residual_scale: 1.0,
+            residual_scale_near: None,
+            residual_near_m: 0.1,
             base_fallback: false,
             fallback_step: FallbackStep::Tool,
             observation: ObservationGroups::default(),
@@ -377,6 +387,21 @@ impl EnvConfig {
             self.residual_scale,
             "must be in (0, 1]",
         )?;
+        if let Some(near) = self.residual_scale_near {
+            check(
+                near > 0.0 && near <= 1.0,
+                "residual_scale_near",
+                near,
+                "must be in (0, 1]",
+            )?;
+            check(
+                self.action_base != ActionBase::None,
+                "residual_scale_near",
+                near,
+                "needs an action base (action_base = \"joint-linear\")",
+            )?;
+        }
+        positive("residual_near_m", self.residual_near_m)?;
         check(
             !self.base_fallback || self.action_base != ActionBase::None,
             "base_fallback",

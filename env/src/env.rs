@@ -349,6 +349,10 @@ pub struct DualArmEnv {
     round_over: bool,
     world: Option<DynamicWorld>,
     tracking_error_rad: f64,
+    /// Each arm's smallest clearance (m) to the other arm at the current configuration: distance
+    /// minus limit over its 9 arm–arm pairs (Eq. 15's c = 1 − clearance), for
+    /// `residual_scale_near`.
+    clearance_m: [f64; 2],
 }
 
 const SIDES: [ArmSide; 2] = [ArmSide::Right, ArmSide::Left];
@@ -407,6 +411,7 @@ impl DualArmEnv {
             round_over: false,
             world,
             tracking_error_rad: 0.0,
+            clearance_m: [f64::INFINITY; 2],
         };
         env.start_round(task);
         Ok(env)
@@ -553,7 +558,7 @@ impl DualArmEnv {
         let c = &self.config;
         let (base, scale) = match c.action_base {
             ActionBase::None => return self.propose_tool(side, &action.map(f64::from)),
-            ActionBase::JointLinear => (base_step(self, side), c.residual_scale),
+            ActionBase::JointLinear => (base_step(self, side), self.residual_scale(side)),
         };
         // The policy's own action is clipped first (as without a base), then scaled and added.
         let a: [f64; 8] = std::array::from_fn(|k| {
@@ -571,6 +576,17 @@ impl DualArmEnv {
         let mut events = corrected.events;
         events.merge(&fallback.events);
         Proposal { events, ..fallback }
+    }
+
+    /// The residual's scale for one arm: `residual_scale`, growing linearly to
+    /// `residual_scale_near` as the arm's clearance falls from `residual_near_m` to 0.
+    pub fn residual_scale(&self, side: ArmSide) -> f64 {
+        let c = &self.config;
+        let Some(near) = c.residual_scale_near else {
+            return c.residual_scale;
+        };
+        let closeness = (1.0 - self.clearance_m[index(side)] / c.residual_near_m).clamp(0.0, 1.0);
+        c.residual_scale + (near - c.residual_scale) * closeness
     }
 
     /// The base's step alone, for the self-collision fallback (`None` without `base_fallback`).
@@ -941,6 +957,15 @@ impl DualArmEnv {
             collision_indices(&d.for_right(), &self.limits_m),
             collision_indices(&d.for_left(), &self.limits_m),
         ];
+        // Arm–arm pairs only (slots 2..5 of each link's row): an upper arm always sits a few
+        // centimetres above its limit to the body, which would keep the gate open everywhere.
+        let clearance = |d: [f64; 15]| {
+            (0..15)
+                .filter(|k| k % 5 >= 2)
+                .map(|k| d[k] - self.limits_m[k])
+                .fold(f64::INFINITY, f64::min)
+        };
+        self.clearance_m = [clearance(d.for_right()), clearance(d.for_left())];
         for side in SIDES {
             let i = index(side);
             let arm = self.robot.arm(side);

@@ -480,6 +480,79 @@ fn joint_linear_action_base_adds_the_guide_step_to_the_policy_action() {
     assert!(success >= 28, "{success}/40");
 }
 
+/// With `residual_scale_near` the residual's scale grows linearly from `residual_scale` to it as
+/// the arm's smallest clearance to the other arm (from the step's arm–arm collision indices,
+/// c = limit − distance + 1)
+/// falls from `residual_near_m` to 0: each step equals a fixed-scale-1 twin's step with the
+/// action pre-scaled by that value.
+#[test]
+fn residual_scale_grows_near_a_collision_as_the_clearance_falls() {
+    let robot = robot();
+    let (far, near, near_m) = (0.1, 1.0, 0.1);
+    let gated_config = EnvConfig {
+        action_base: ActionBase::JointLinear,
+        residual_scale: far,
+        residual_scale_near: Some(near),
+        residual_near_m: near_m,
+        ..EnvConfig::default()
+    };
+    let unit_config = EnvConfig {
+        action_base: ActionBase::JointLinear,
+        residual_scale: 1.0,
+        ..EnvConfig::default()
+    };
+    let mut gated = DualArmEnv::new(Arc::clone(&robot), &gated_config, 0, 1.0).unwrap();
+    let mut unit = DualArmEnv::new(Arc::clone(&robot), &unit_config, 0, 1.0).unwrap();
+    let tasks = sample_tasks(&robot, &sampler(Scenario::CollisionProne), 1.0, 30, 8).unwrap();
+    let c = curriculum();
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    let (mut compared, mut partial, mut close) = (0, 0, 0);
+    for task in &tasks {
+        gated.start_round(*task);
+        let mut indices: Option<[[f64; 15]; 2]> = None;
+        for _ in 0..400 {
+            if gated.round_over() {
+                break;
+            }
+            let policy: [[f32; 8]; 2] =
+                std::array::from_fn(|_| std::array::from_fn(|_| rng.random_range(-1.0..=1.0)));
+            let Some(c_idx) = indices else {
+                let r = gated.step(&policy, &c).unwrap();
+                indices = Some([r.right.collision_indices, r.left.collision_indices]);
+                continue;
+            };
+            let scale = c_idx.map(|ci| {
+                // Arm–arm slots: the other arm's upper arm, forearm and end link in each row.
+                let arm_arm = (0..15).filter(|k| k % 5 >= 2).map(|k| ci[k]);
+                let clearance = 1.0 - arm_arm.fold(f64::NEG_INFINITY, f64::max);
+                far + (near - far) * (1.0 - clearance / near_m).clamp(0.0, 1.0)
+            });
+            for (i, side) in [ArmSide::Right, ArmSide::Left].into_iter().enumerate() {
+                assert!((gated.residual_scale(side) - scale[i]).abs() < 1e-12);
+                // The safety layer keeps the clearance > 0, so the scale stays just below `near`.
+                partial += usize::from(scale[i] > far);
+                close += usize::from(scale[i] > 0.9);
+            }
+            unit.restore(&gated.snapshot());
+            let prescaled: [[f32; 8]; 2] =
+                std::array::from_fn(|i| policy[i].map(|a| (f64::from(a) * scale[i]) as f32));
+            let r = gated.step(&policy, &c).unwrap();
+            let u = unit.step(&prescaled, &c).unwrap();
+            for side in [ArmSide::Right, ArmSide::Left] {
+                let (a, b) = (gated.joints(side), unit.joints(side));
+                assert!((0..7).all(|k| (a[k] - b[k]).abs() < 1e-5), "{a:?} vs {b:?}");
+                assert_eq!(r.arm(side).events, u.arm(side).events);
+            }
+            compared += 1;
+            indices = Some([r.right.collision_indices, r.left.collision_indices]);
+        }
+    }
+    eprintln!(
+        "{compared} cycles; arm-cycles with the scale above far: {partial}, above 0.9: {close}"
+    );
+    assert!(compared >= 2000 && partial >= 100 && close >= 20);
+}
+
 #[test]
 fn base_fallback_replaces_held_residual_steps_by_the_base_step_and_never_breaks_a_limit() {
     fallback_replaces_held_steps(FallbackStep::Tool);
