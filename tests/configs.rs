@@ -131,6 +131,24 @@ fn broken_configs_fail_naming_the_file_and_the_key() {
             "mean_action_penalty",
         ),
         (
+            "near-scale-without-base.toml",
+            smoke.replace("max_steps = 60", "max_steps = 60\nresidual_scale_near = 1.0"),
+            "residual_scale_near",
+        ),
+        (
+            "bad-near-distance.toml",
+            smoke.replace(
+                "max_steps = 60",
+                "max_steps = 60\naction_base = \"joint-linear\"\nresidual_scale_near = 1.0\nresidual_near_m = 0.0",
+            ),
+            "residual_near_m",
+        ),
+        (
+            "bad-held-exploration.toml",
+            smoke.replace("[train]", "[train]\nheld_exploration = 1.5"),
+            "train.held_exploration",
+        ),
+        (
             "zero-action-repeat.toml",
             smoke.replace("[train]", "[train]\naction_repeat = 0"),
             "action_repeat",

@@ -5,14 +5,16 @@ use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use dual_arm_env::config::Scenario;
 use dual_arm_env::vec_env::VecEnv;
 use dual_arm_env::{ArmSide, DualArmRobot};
 
-use dual_arm_sac::sac::{Agent, DualAgents, ReplaySet};
+use dual_arm_sac::sac::{Agent, AgentWeights, DualAgents, ReplaySet};
 use dual_arm_sac::train::metrics::{IntervalRow, read_metrics};
 use dual_arm_sac::train::tensorboard::read_scalars;
 use dual_arm_sac::train::{
-    GuideConfig, TrainConfig, TrainError, TrainHooks, TrainOptions, checkpoint, train,
+    GuideConfig, TrainConfig, TrainError, TrainHooks, TrainOptions, checkpoint,
+    explore_after_collisions, train,
 };
 
 fn smoke() -> TrainConfig {
@@ -132,7 +134,75 @@ fn resuming_inside_held_actions_equals_an_uninterrupted_run() {
     resume_equals_whole(&config, "whole-repeat", "split-repeat");
 }
 
-fn resume_equals_whole(config: &TrainConfig, whole: &str, split: &str) {
+/// Uniform actions after every self-collision cycle (`held_exploration = 1`): resume also covers
+/// the per-arm collision flags, and the exploration changes the run (nothing else differs from
+/// the plain run, so different weights mean that it acted).
+#[test]
+fn resuming_with_held_exploration_equals_an_uninterrupted_run() {
+    // Collision-prone tasks: the smoke run's random ones have no self-collision at all.
+    let mut plain = smoke_guided();
+    plain.env.scenario = Scenario::CollisionProne;
+    let mut config = plain.clone();
+    config.train.held_exploration = 1.0;
+    let (state, weights) = resume_equals_whole(&config, "whole-explore", "split-explore");
+    assert_eq!(state.collided.len(), config.env.num_envs);
+    let (_, plain_weights) = resume_equals_whole(&plain, "whole-plain", "split-plain");
+    assert!(weights != plain_weights, "held exploration changed nothing");
+}
+
+/// `explore_after_collisions` replaces exactly the flagged arms' actions, each with probability
+/// p, by uniform draws on [−1, 1], and draws nothing at p = 0.
+#[test]
+fn held_exploration_replaces_only_flagged_arms_actions() {
+    use rand::SeedableRng;
+    let collided = [[true, false], [false, false], [true, true]];
+    let fresh = || [vec![5.0_f32; 3 * 8], vec![5.0_f32; 3 * 8]];
+    let flagged = |a: usize, i: usize| collided[i][a];
+
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let before = rng.clone();
+    let mut actions = fresh();
+    explore_after_collisions(&collided, 0.0, &mut rng, &mut actions);
+    assert_eq!(actions, fresh());
+    assert_eq!(rng, before, "p = 0 must not draw");
+
+    let (mut replaced, mut slots, mut sum, mut sum_sq, mut values) = (0, 0, 0.0, 0.0, 0);
+    for _ in 0..2000 {
+        let mut actions = fresh();
+        explore_after_collisions(&collided, 0.25, &mut rng, &mut actions);
+        for (a, arm) in actions.iter().enumerate() {
+            for (i, chunk) in arm.chunks(8).enumerate() {
+                let changed = chunk.iter().any(|v| *v != 5.0);
+                // Untouched unless flagged; a replaced action is replaced whole.
+                assert!(flagged(a, i) || !changed);
+                assert!(!changed || chunk.iter().all(|v| (-1.0..=1.0).contains(v)));
+                if flagged(a, i) {
+                    slots += 1;
+                    replaced += usize::from(changed);
+                }
+                if changed {
+                    values += 8;
+                    sum += chunk.iter().map(|v| f64::from(*v)).sum::<f64>();
+                    sum_sq += chunk.iter().map(|v| f64::from(*v).powi(2)).sum::<f64>();
+                }
+            }
+        }
+    }
+    let share = replaced as f64 / slots as f64;
+    assert!((share - 0.25).abs() < 0.03, "{share}");
+    // Uniform on [−1, 1]: mean 0, mean square 1/3.
+    let (mean, mean_sq) = (sum / values as f64, sum_sq / values as f64);
+    assert!(
+        mean.abs() < 0.02 && (mean_sq - 1.0 / 3.0).abs() < 0.02,
+        "{mean} {mean_sq}"
+    );
+}
+
+fn resume_equals_whole(
+    config: &TrainConfig,
+    whole: &str,
+    split: &str,
+) -> (checkpoint::LoopState, AgentWeights) {
     let config = config.clone();
     let whole = fresh_dir(whole);
     train(
@@ -176,6 +246,7 @@ fn resume_equals_whole(config: &TrainConfig, whole: &str, split: &str) {
     assert_eq!(sa.curriculum, sb.curriculum);
     assert_eq!(sa.envs, sb.envs);
     assert_eq!(sa.held, sb.held);
+    assert_eq!(sa.collided, sb.collided);
     let (ma, mb) = (
         read_metrics(&whole.join("metrics.csv")).unwrap(),
         read_metrics(&split.join("metrics.csv")).unwrap(),
@@ -195,6 +266,7 @@ fn resume_equals_whole(config: &TrainConfig, whole: &str, split: &str) {
     );
     std::fs::remove_dir_all(&whole).unwrap();
     std::fs::remove_dir_all(&split).unwrap();
+    (sa, a.right.weights())
 }
 
 /// A replay transition, owned.

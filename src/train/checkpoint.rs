@@ -95,6 +95,10 @@ pub struct LoopState {
     /// `train.action_repeat` existed: a decision is due in every environment).
     #[serde(default)]
     pub held: Vec<[HeldAction; 2]>,
+    /// Each environment's arms whose last cycle was a self-collision event, right and left
+    /// (`train.held_exploration`; absent in checkpoints written before it existed: none).
+    #[serde(default)]
+    pub collided: Vec<[bool; 2]>,
 }
 
 /// A run checkpoint that cannot be written or read.
@@ -230,6 +234,7 @@ impl LoopState {
             // Drawn by the trainer, which knows the guide's share.
             guided: Vec::new(),
             held: Vec::new(),
+            collided: Vec::new(),
         }
     }
 }

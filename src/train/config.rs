@@ -37,6 +37,11 @@ pub struct TrainSection {
     /// end), so `sac.gamma` is the discount per decision. Deployed and evaluated, the policies are
     /// still queried every cycle.
     pub action_repeat: u64,
+    /// Probability that an arm whose last cycle was a self-collision event acts uniformly at
+    /// random this cycle instead of sampling its policy (default: 0, off). Next to the other arm
+    /// the policy's own noise (σ ≈ 0.1 at the tuned entropy) almost never finds a step that is
+    /// not held, so the critics never see one; uniform actions there do.
+    pub held_exploration: f64,
     /// Guided exploration by the joint-linear baseline (default: off).
     pub guide: GuideConfig,
 }
@@ -92,6 +97,7 @@ impl Default for TrainSection {
             log_every: 1_000,
             recent_rounds: 100,
             action_repeat: 1,
+            held_exploration: 0.0,
             guide: GuideConfig::default(),
         }
     }
@@ -225,6 +231,12 @@ impl TrainConfig {
             if v == 0 {
                 return Err(format!("train.{key} = 0: must be at least 1"));
             }
+        }
+        if !(0.0..=1.0).contains(&t.held_exploration) {
+            return Err(format!(
+                "train.held_exploration = {}: must be in [0, 1]",
+                t.held_exploration
+            ));
         }
         if t.recent_rounds == 0 {
             return Err("train.recent_rounds = 0: must be at least 1".to_string());

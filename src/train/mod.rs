@@ -9,4 +9,6 @@ pub mod tensorboard;
 pub mod trainer;
 
 pub use config::{GuideConfig, TrainConfig, TrainConfigError, TrainSection};
-pub use trainer::{NoHooks, TrainError, TrainHooks, TrainOptions, TrainSummary, train};
+pub use trainer::{
+    NoHooks, TrainError, TrainHooks, TrainOptions, TrainSummary, explore_after_collisions, train,
+};

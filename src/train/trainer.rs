@@ -249,6 +249,9 @@ pub fn train(
         };
         state.held = vec![[due.clone(), due]; n];
     }
+    if state.collided.len() != n {
+        state.collided = vec![[false; 2]; n];
+    }
     let mut buf = Buffers {
         obs: [vec![0.0; n * dim], vec![0.0; n * dim]],
         actions: [vec![0.0; n * 8], vec![0.0; n * 8]],
@@ -315,6 +318,12 @@ pub fn train(
                 }
             }
         }
+        explore_after_collisions(
+            &state.collided,
+            t.held_exploration,
+            &mut state.rng_actions,
+            &mut buf.actions,
+        );
         // A fresh action is drawn for every environment each cycle (so that the exploration
         // stream does not depend on which decisions are due) and taken where one is.
         for (i, (pair, held)) in buf.pairs.iter_mut().zip(&mut state.held).enumerate() {
@@ -450,6 +459,30 @@ pub fn train(
     })
 }
 
+/// `train.held_exploration`: each arm flagged in `collided` (per environment: right, left) gets,
+/// with probability `p`, a uniform random action in place of its policy's in `actions` (per arm:
+/// 8 values per environment, environments in order). Draws nothing where no arm is flagged or
+/// `p` is 0, so that runs without it keep their exploration stream.
+pub fn explore_after_collisions(
+    collided: &[[bool; 2]],
+    p: f64,
+    rng: &mut ChaCha8Rng,
+    actions: &mut [Vec<f32>; 2],
+) {
+    if p <= 0.0 {
+        return;
+    }
+    for (i, flags) in collided.iter().enumerate() {
+        for (a, _) in flags.iter().enumerate().filter(|(_, c)| **c) {
+            if rng.random::<f64>() < p {
+                actions[a][i * 8..(i + 1) * 8]
+                    .iter_mut()
+                    .for_each(|v| *v = rng.random_range(-1.0..=1.0));
+            }
+        }
+    }
+}
+
 /// Whether a round starting at vector step `step` is driven by the guide. Draws nothing while the
 /// guide is off, so that runs without it keep their exploration stream.
 fn draw_guided(guide: &GuideConfig, step: u64, rng: &mut ChaCha8Rng) -> bool {
@@ -476,6 +509,7 @@ fn record_step(
         .enumerate()
     {
         progress.events[a].merge(&step.events);
+        state.collided[i][a] = step.active && step.events.self_collision && !r.round_ended;
         progress.reached[a] |= step.terminated;
         if !step.active {
             continue;
