@@ -291,6 +291,12 @@ pub struct EnvConfig {
     pub residual_scale_near: Option<f64>,
     /// Clearance (m) below which `residual_scale_near` starts to take over (default: 0.1).
     pub residual_near_m: f64,
+    /// With an action base: the residual scale of an arm whose straight joint line to its goal
+    /// (the base's line from where it is now) passes through the other arm once that one has
+    /// reached and holds its pose (default: none). Most of the base's failures are such lines;
+    /// the base alone cannot get past, so the residual gets the authority to find a way around,
+    /// and loses it again as soon as the line from where it got to is free.
+    pub residual_scale_blocked: Option<f64>,
     /// With an action base: where the safety layer would hold a residual step (reach, joint limit,
     /// self-collision), the arm makes the base's own step instead if that passes; the events are
     /// still reported and penalised (default: false). A held state does not change, so a
@@ -329,6 +335,7 @@ impl Default for EnvConfig {
             residual_scale: 1.0,
             residual_scale_near: None,
             residual_near_m: 0.1,
+            residual_scale_blocked: None,
             base_fallback: false,
             fallback_step: FallbackStep::Tool,
             observation: ObservationGroups::default(),
@@ -402,6 +409,20 @@ impl EnvConfig {
             )?;
         }
         positive("residual_near_m", self.residual_near_m)?;
+        if let Some(blocked) = self.residual_scale_blocked {
+            check(
+                blocked > 0.0 && blocked <= 1.0,
+                "residual_scale_blocked",
+                blocked,
+                "must be in (0, 1]",
+            )?;
+            check(
+                self.action_base != ActionBase::None,
+                "residual_scale_blocked",
+                blocked,
+                "needs an action base (action_base = \"joint-linear\")",
+            )?;
+        }
         check(
             !self.base_fallback || self.action_base != ActionBase::None,
             "base_fallback",

@@ -21,7 +21,7 @@ use crate::config::{ActionBase, EnvConfig, FallbackStep, Scenario, SimMode};
 use crate::curriculum::Curriculum;
 use crate::kinematics::ArmFk;
 use crate::observation::{FULL_OBS_DIM, ObsInput, ObservationSpec};
-use crate::planners::{BaseStep, base_step};
+use crate::planners::{BaseStep, base_step, guide_goal};
 use crate::reward::{DenseReward, action_penalty, dense_reward, quat_distance};
 use crate::robot::{ArmModel, ArmSide, DualArmRobot};
 use crate::task::{Task, TaskError, TaskSampler, arm_capsules};
@@ -357,6 +357,10 @@ pub struct DualArmEnv {
 
 const SIDES: [ArmSide; 2] = [ArmSide::Right, ArmSide::Left];
 
+/// Spacing of the points checked along a joint line ([`DualArmEnv::line_blocked`]): about 3 cm
+/// of travel at the tool for a 0.6 m lever, well below the 10–16 cm collision limits.
+const LINE_CHECK_STEP_RAD: f64 = 0.05;
+
 fn index(side: ArmSide) -> usize {
     match side {
         ArmSide::Right => 0,
@@ -582,11 +586,46 @@ impl DualArmEnv {
     /// `residual_scale_near` as the arm's clearance falls from `residual_near_m` to 0.
     pub fn residual_scale(&self, side: ArmSide) -> f64 {
         let c = &self.config;
+        if let Some(blocked) = c.residual_scale_blocked
+            && self.arms[1 - index(side)].reached
+            && self.line_blocked(side)
+        {
+            return blocked;
+        }
         let Some(near) = c.residual_scale_near else {
             return c.residual_scale;
         };
         let closeness = (1.0 - self.clearance_m[index(side)] / c.residual_near_m).clamp(0.0, 1.0);
         c.residual_scale + (near - c.residual_scale) * closeness
+    }
+
+    /// Whether the straight joint line from this arm's joints to the base's goal
+    /// ([`guide_goal`]) brings it into a collision with the body or with the other arm where that
+    /// one is now, checked every `LINE_CHECK_STEP_RAD` of the largest joint's travel.
+    pub fn line_blocked(&self, side: ArmSide) -> bool {
+        let (i, o) = (index(side), 1 - index(side));
+        let arm = self.arm_model(side);
+        let from = self.arms[i].joints;
+        let goal = guide_goal(self, side);
+        let travel = (0..7)
+            .map(|k| (goal[k] - from[k]).abs())
+            .fold(0.0, f64::max);
+        let samples = (travel / LINE_CHECK_STEP_RAD).ceil().max(1.0) as usize;
+        let other = arm_capsules(&self.arms[o].fk);
+        (1..=samples).any(|s| {
+            let t = s as f64 / samples as f64;
+            let q: [f64; 7] = std::array::from_fn(|k| from[k] + (goal[k] - from[k]) * t);
+            let mine = arm_capsules(&arm.fk(&q));
+            let d = match side {
+                ArmSide::Right => PairDistances::compute(&self.robot.body, &mine, &other),
+                ArmSide::Left => PairDistances::compute(&self.robot.body, &other, &mine),
+            };
+            let hits = CollisionHits::from_distances(&d, &self.limits_m, &self.limits_m);
+            match side {
+                ArmSide::Right => hits.right,
+                ArmSide::Left => hits.left,
+            }
+        })
     }
 
     /// The base's step alone, for the self-collision fallback (`None` without `base_fallback`).

@@ -553,6 +553,70 @@ fn residual_scale_grows_near_a_collision_as_the_clearance_falls() {
     assert!(compared >= 2000 && partial >= 100 && close >= 20);
 }
 
+/// `residual_scale_blocked` applies exactly while the other arm has reached and the arm's joint
+/// line from where it is to `guide_goal` runs into it (or the body). The line check is compared
+/// with an independent one: `pair_in_collision` at 400 points along the same line.
+#[test]
+fn residual_scale_is_the_blocked_one_while_the_line_runs_into_the_parked_arm() {
+    let robot = robot();
+    let config = EnvConfig {
+        action_base: ActionBase::JointLinear,
+        residual_scale: 0.1,
+        residual_scale_blocked: Some(1.0),
+        ..EnvConfig::default()
+    };
+    let limits = config.collision_limits.as_array();
+    let mut env = DualArmEnv::new(Arc::clone(&robot), &config, 0, 1.0).unwrap();
+    let tasks = sample_tasks(&robot, &sampler(Scenario::Random), 1.0, 60, 0).unwrap();
+    let c = curriculum();
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let sides = [ArmSide::Right, ArmSide::Left];
+    let (mut parked, mut blocked, mut disagree) = (0, 0, 0);
+    for task in &tasks {
+        env.start_round(*task);
+        for cycle in 0..1000 {
+            if env.round_over() {
+                break;
+            }
+            for (i, side) in sides.into_iter().enumerate() {
+                let other = sides[1 - i];
+                let scale = env.residual_scale(side);
+                if env.reached(side) || !env.reached(other) {
+                    assert_eq!(scale, 0.1, "{side:?}: the other arm has not reached");
+                    continue;
+                }
+                // Every 10th cycle: the independent check is slow.
+                if cycle % 10 != 0 {
+                    continue;
+                }
+                parked += 1;
+                let (from, goal) = (*env.joints(side), *guide_goal(&env, side));
+                let fine = (1..=400).any(|s| {
+                    let t = f64::from(s) / 400.0;
+                    let q: [f64; 7] = std::array::from_fn(|k| from[k] + (goal[k] - from[k]) * t);
+                    let (r, l) = match side {
+                        ArmSide::Right => (q, *env.joints(other)),
+                        ArmSide::Left => (*env.joints(other), q),
+                    };
+                    pair_in_collision(&robot, &limits, &robot.right.fk(&r), &robot.left.fk(&l))
+                });
+                assert_eq!(scale, if env.line_blocked(side) { 1.0 } else { 0.1 });
+                blocked += usize::from(env.line_blocked(side));
+                disagree += usize::from(env.line_blocked(side) != fine);
+            }
+            let policy: [[f32; 8]; 2] =
+                std::array::from_fn(|_| std::array::from_fn(|_| rng.random_range(-1.0..=1.0)));
+            env.step(&policy, &c).unwrap();
+        }
+    }
+    eprintln!(
+        "{parked} parked-other checks, {blocked} blocked, {disagree} disagree with 400 points"
+    );
+    assert!(parked >= 200 && blocked >= 50, "{parked} {blocked}");
+    // Coarser points may step over a grazing contact, and nothing else.
+    assert!(disagree * 50 <= parked, "{disagree} of {parked}");
+}
+
 #[test]
 fn base_fallback_replaces_held_residual_steps_by_the_base_step_and_never_breaks_a_limit() {
     fallback_replaces_held_steps(FallbackStep::Tool);
