@@ -144,6 +144,19 @@ fn broken_configs_fail_naming_the_file_and_the_key() {
             "residual_near_m",
         ),
         (
+            "blocked-scale-without-base.toml",
+            smoke.replace("max_steps = 60", "max_steps = 60\nresidual_scale_blocked = 1.0"),
+            "residual_scale_blocked",
+        ),
+        (
+            "bad-blocked-scale.toml",
+            smoke.replace(
+                "max_steps = 60",
+                "max_steps = 60\naction_base = \"joint-linear\"\nresidual_scale_blocked = 2.0",
+            ),
+            "residual_scale_blocked",
+        ),
+        (
             "bad-held-exploration.toml",
             smoke.replace("[train]", "[train]\nheld_exploration = 1.5"),
             "train.held_exploration",
