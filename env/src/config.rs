@@ -285,9 +285,9 @@ pub struct EnvConfig {
     pub residual_scale: f64,
     /// With an action base: the residual scale where the arm is close to a collision, reached
     /// linearly from `residual_scale` as the arm's smallest clearance to the other arm (distance
-    /// minus its Table 4 limit, over its 9 arm–arm pairs) falls from `residual_near_m` to 0 (default: none, the scale is
-    /// `residual_scale` everywhere). Far from the other arm the base needs little correction;
-    /// next to it a 10 % residual cannot steer around it.
+    /// minus its Table 4 limit, over its 9 arm–arm pairs) falls from `residual_near_m` to 0
+    /// (default: none, the scale is `residual_scale` everywhere). Far from the other arm the base
+    /// needs little correction; next to it a 10 % residual cannot steer around it.
     pub residual_scale_near: Option<f64>,
     /// Clearance (m) below which `residual_scale_near` starts to take over (default: 0.1).
     pub residual_near_m: f64,

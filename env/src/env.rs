@@ -582,8 +582,10 @@ impl DualArmEnv {
         Proposal { events, ..fallback }
     }
 
-    /// The residual's scale for one arm: `residual_scale`, growing linearly to
-    /// `residual_scale_near` as the arm's clearance falls from `residual_near_m` to 0.
+    /// The residual's scale for one arm: `residual_scale_blocked` while the other arm has reached
+    /// and this arm's line is blocked ([`Self::line_blocked`]); otherwise `residual_scale`,
+    /// growing linearly to `residual_scale_near` as the arm's clearance to the other arm falls
+    /// from `residual_near_m` to 0.
     pub fn residual_scale(&self, side: ArmSide) -> f64 {
         let c = &self.config;
         if let Some(blocked) = c.residual_scale_blocked
