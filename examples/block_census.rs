@@ -44,23 +44,18 @@ const SIDES: [ArmSide; 2] = [ArmSide::Right, ArmSide::Left];
 fn blocked_by_parked(robot: &DualArmRobot, limits: &[f64; 15], env: &DualArmEnv) -> [bool; 2] {
     let start = SIDES.map(|s| *env.joints(s));
     let goal = SIDES.map(|s| *guide_goal(env, s));
-    let collides = |r: &[f64; 7], l: &[f64; 7]| {
-        pair_in_collision(robot, limits, &robot.right.fk(r), &robot.left.fk(l))
-    };
-    [
+    std::array::from_fn(|i| {
         (0..=SAMPLES).any(|s| {
-            collides(
-                &lerp(&start[0], &goal[0], s as f64 / SAMPLES as f64),
-                &goal[1],
+            let mut pair = goal;
+            pair[i] = lerp(&start[i], &goal[i], s as f64 / SAMPLES as f64);
+            pair_in_collision(
+                robot,
+                limits,
+                &robot.right.fk(&pair[0]),
+                &robot.left.fk(&pair[1]),
             )
-        }),
-        (0..=SAMPLES).any(|s| {
-            collides(
-                &goal[0],
-                &lerp(&start[1], &goal[1], s as f64 / SAMPLES as f64),
-            )
-        }),
-    ]
+        })
+    })
 }
 
 impl Planner for JointBase {
@@ -113,10 +108,7 @@ fn main() -> anyhow::Result<()> {
     for (i, task) in tasks.iter().enumerate() {
         env.start_round(*task);
         let start = [task.right.start_joints, task.left.start_joints];
-        let goal = [
-            *guide_goal(&env, ArmSide::Right),
-            *guide_goal(&env, ArmSide::Left),
-        ];
+        let goal = SIDES.map(|s| *guide_goal(&env, s));
         let collides = |r: &[f64; 7], l: &[f64; 7]| {
             pair_in_collision(&robot, &limits, &robot.right.fk(r), &robot.left.fk(l))
         };

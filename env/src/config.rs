@@ -380,6 +380,22 @@ fn positive(key: &str, v: f64) -> Result<(), ConfigValueError> {
     check(v.is_finite() && v > 0.0, key, v, "must be finite and > 0")
 }
 
+/// An optional residual scale: in (0, 1], and only with an action base to scale against.
+fn residual_scale_option(
+    key: &str,
+    value: Option<f64>,
+    base: ActionBase,
+) -> Result<(), ConfigValueError> {
+    let Some(v) = value else { return Ok(()) };
+    check(v > 0.0 && v <= 1.0, key, v, "must be in (0, 1]")?;
+    check(
+        base != ActionBase::None,
+        key,
+        v,
+        "needs an action base (action_base = \"joint-linear\")",
+    )
+}
+
 impl EnvConfig {
     /// Checks every range; the error names the key and value.
     pub fn validate(&self) -> Result<(), ConfigValueError> {
@@ -394,35 +410,17 @@ impl EnvConfig {
             self.residual_scale,
             "must be in (0, 1]",
         )?;
-        if let Some(near) = self.residual_scale_near {
-            check(
-                near > 0.0 && near <= 1.0,
-                "residual_scale_near",
-                near,
-                "must be in (0, 1]",
-            )?;
-            check(
-                self.action_base != ActionBase::None,
-                "residual_scale_near",
-                near,
-                "needs an action base (action_base = \"joint-linear\")",
-            )?;
-        }
+        residual_scale_option(
+            "residual_scale_near",
+            self.residual_scale_near,
+            self.action_base,
+        )?;
         positive("residual_near_m", self.residual_near_m)?;
-        if let Some(blocked) = self.residual_scale_blocked {
-            check(
-                blocked > 0.0 && blocked <= 1.0,
-                "residual_scale_blocked",
-                blocked,
-                "must be in (0, 1]",
-            )?;
-            check(
-                self.action_base != ActionBase::None,
-                "residual_scale_blocked",
-                blocked,
-                "needs an action base (action_base = \"joint-linear\")",
-            )?;
-        }
+        residual_scale_option(
+            "residual_scale_blocked",
+            self.residual_scale_blocked,
+            self.action_base,
+        )?;
         check(
             !self.base_fallback || self.action_base != ActionBase::None,
             "base_fallback",

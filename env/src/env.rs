@@ -994,10 +994,8 @@ impl DualArmEnv {
     /// Recomputes both observations; returns both arms' collision indices.
     fn refresh_observations(&mut self) -> [[f64; 15]; 2] {
         let d = self.distances(&self.arms[0].fk, &self.arms[1].fk);
-        let c = [
-            collision_indices(&d.for_right(), &self.limits_m),
-            collision_indices(&d.for_left(), &self.limits_m),
-        ];
+        let per_arm = [d.for_right(), d.for_left()];
+        let c = per_arm.map(|d| collision_indices(&d, &self.limits_m));
         // Arm–arm pairs only (slots 2..5 of each link's row): an upper arm always sits a few
         // centimetres above its limit to the body, which would keep the gate open everywhere.
         let clearance = |d: [f64; 15]| {
@@ -1006,7 +1004,7 @@ impl DualArmEnv {
                 .map(|k| d[k] - self.limits_m[k])
                 .fold(f64::INFINITY, f64::min)
         };
-        self.clearance_m = [clearance(d.for_right()), clearance(d.for_left())];
+        self.clearance_m = per_arm.map(clearance);
         for side in SIDES {
             let i = index(side);
             let arm = self.robot.arm(side);
