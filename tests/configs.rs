@@ -157,6 +157,11 @@ fn broken_configs_fail_naming_the_file_and_the_key() {
             "residual_scale_blocked",
         ),
         (
+            "too-many-collision-prone-envs.toml",
+            smoke.replace("max_steps = 60", "max_steps = 60\ncollision_prone_envs = 9"),
+            "collision_prone_envs",
+        ),
+        (
             "bad-held-exploration.toml",
             smoke.replace("[train]", "[train]\nheld_exploration = 1.5"),
             "train.held_exploration",

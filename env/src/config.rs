@@ -274,6 +274,10 @@ pub struct EnvConfig {
     pub mode: SimMode,
     /// Parallel environments, each with its own seed and buffer (default: 4).
     pub num_envs: usize,
+    /// How many of the `num_envs` environments (the last ones) draw collision-prone tasks
+    /// instead of `scenario`'s (default: 0). A training switch: blocked lines, where the residual
+    /// has authority, are ~15 % of random rounds and most of the collision-prone ones.
+    pub collision_prone_envs: usize,
     /// Threads for the environments: auto, always or never (default: auto). Results are the same
     /// either way; only the speed differs.
     pub parallel: Parallelism,
@@ -330,6 +334,7 @@ impl Default for EnvConfig {
             scenario: Scenario::Random,
             mode: SimMode::Kinematic,
             num_envs: 4,
+            collision_prone_envs: 0,
             parallel: Parallelism::Auto,
             action_base: ActionBase::None,
             residual_scale: 1.0,
@@ -444,6 +449,12 @@ impl EnvConfig {
             self.collision_prone_half_width_m,
         )?;
         check(self.num_envs >= 1, "num_envs", self.num_envs, "must be ≥ 1")?;
+        check(
+            self.collision_prone_envs <= self.num_envs,
+            "collision_prone_envs",
+            self.collision_prone_envs,
+            "must be ≤ num_envs",
+        )?;
         check(
             self.reward.event_penalty.is_finite(),
             "reward.event_penalty",

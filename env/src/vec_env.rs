@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use crate::config::{EnvConfig, Parallelism, SimMode};
+use crate::config::{EnvConfig, Parallelism, Scenario, SimMode};
 use crate::curriculum::Curriculum;
 use crate::env::{DualArmEnv, EnvError, StepResult};
 use crate::robot::DualArmRobot;
@@ -36,12 +36,15 @@ impl VecEnv {
     /// `config.num_envs` environments seeded from `seed`.
     pub fn new(robot: Arc<DualArmRobot>, config: &EnvConfig, seed: u64) -> Result<Self, EnvError> {
         let curriculum = Curriculum::new(config.curriculum);
+        let mut prone = config.clone();
+        prone.scenario = Scenario::CollisionProne;
+        let first_prone = config.num_envs - config.collision_prone_envs.min(config.num_envs);
         let envs = (0..config.num_envs)
             .into_par_iter()
             .map(|i| {
                 DualArmEnv::new(
                     Arc::clone(&robot),
-                    config,
+                    if i >= first_prone { &prone } else { config },
                     env_seed(seed, i),
                     curriculum.range,
                 )
