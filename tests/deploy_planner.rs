@@ -6,16 +6,23 @@ mod deploy_common;
 
 use std::sync::Arc;
 
-use deploy_common::{random_observations, scratch, shipped_bundle, shipped_policies};
+use deploy_common::{
+    random_observations, scratch, shipped_bundle, shipped_checkpoint, shipped_policies,
+};
+use dual_arm_env::config::Scenario;
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::DualArmEnv;
 use dual_arm_env::observation::ObservationSpec;
 use dual_arm_env::task::TaskSampler;
+use dual_arm_env::vec_env::env_seed;
 use dual_arm_env::{ArmSide, DualArmRobot};
 use dual_arm_sac::deploy::manifest::{config_sha256, sha256_hex};
 use dual_arm_sac::deploy::{
     BUNDLE_FORMAT, BUNDLE_VERSION, ExportOptions, Manifest, NativePolicy, Planner, ToolTarget,
     export_checkpoint,
+};
+use dual_arm_sac::evaluate::{
+    PlannerKind, SacPlanner, TaskListSpec, evaluate_scenario, resolve_checkpoint,
 };
 use dual_arm_sac::sac::{LayerWeights, PolicyInference, PolicyNetwork, SacConfig};
 use rand::SeedableRng;
@@ -307,5 +314,66 @@ fn exporting_again_replaces_the_bundle_and_a_foreign_folder_is_refused() {
         .collect();
     siblings.sort();
     assert_eq!(siblings, ["bundle", "notes"]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn planner_held_escape_replays_the_evaluations_held_escape_run() {
+    // The evaluation's `sac` with held escape 1 (Burn policies, `HeldEscape` seeded per task)
+    // on Table 5 tasks with holds, replayed through `Planner::step` with the same seed: the same
+    // random actions at the same cycles give the same joint targets.
+    let dir = scratch("held-escape");
+    let bundle = shipped_bundle(&dir, false);
+    let mut planner = Planner::load(&bundle).unwrap();
+    let (config, _) = shipped_policies();
+    let robot = Arc::new(DualArmRobot::load(&config.robot.role_map).unwrap());
+    let sac =
+        SacPlanner::load(&resolve_checkpoint(&shipped_checkpoint()).unwrap(), &config).unwrap();
+    let spec = TaskListSpec {
+        scenario: Scenario::Random,
+        tasks: 40,
+        seed: 0,
+        trajectory_tasks: 40,
+        held_escape: 1.0,
+    };
+    let mut env = config.env.clone();
+    env.max_steps = 400;
+    let results = evaluate_scenario(&robot, &env, spec, &[PlannerKind::Sac], Some(&sac)).unwrap();
+    let (mut replayed, mut held_cycles, mut worst) = (0, 0, 0.0f64);
+    for (i, record) in results.records[0].1.iter().enumerate() {
+        let trajectory = record.trajectory.as_ref().unwrap();
+        let still = trajectory.windows(2).filter(|w| w[0] != w[1]).count() < trajectory.len() - 1;
+        if !still || replayed == 4 {
+            continue;
+        }
+        replayed += 1;
+        let task = &results.tasks[i];
+        let targets = [&task.right, &task.left].map(|t| ToolTarget {
+            near_joints_rad: Some(t.target_joints),
+            ..ToolTarget::from_isometry(&t.target_tool)
+        });
+        planner.reset();
+        planner.set_held_escape(1.0, env_seed(0, i)).unwrap();
+        let mut joints = trajectory[0];
+        for next in &trajectory[1..] {
+            let out = planner
+                .step(&joints[0], &joints[1], &targets[0], &targets[1])
+                .unwrap();
+            for (k, side) in SIDES.into_iter().enumerate() {
+                held_cycles += usize::from(out.arm(side).held);
+                for (a, b) in out.arm(side).joint_targets_rad.iter().zip(&next[k]) {
+                    worst = worst.max((a - b).abs());
+                }
+            }
+            // Continue from the evaluation's joints, as a robot's encoders would report them.
+            joints = *next;
+        }
+    }
+    eprintln!("{replayed} tasks replayed, {held_cycles} held arm-cycles, max |Δjoint| = {worst:e}");
+    assert!(replayed >= 3, "{replayed}");
+    assert!(held_cycles >= 20, "{held_cycles}");
+    assert!(worst <= 1e-6, "{worst}");
+    let e = planner.set_held_escape(-0.1, 0).unwrap_err();
+    assert!(e.to_string().contains("held_escape"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -11,6 +11,7 @@ use dual_arm_env::planners::{EpisodeRecord, EventCycles};
 use dual_arm_sac::evaluate::{
     EvalError, EvalOptions, PlannerKind, PlannerSummary, TaskListSpec, evaluate, evaluate_scenario,
 };
+use dual_arm_sac::train::TrainConfig;
 
 fn record(
     success: bool,
@@ -107,6 +108,7 @@ fn results_do_not_depend_on_the_thread_count_and_repeat_with_the_seed() {
         tasks: 6,
         seed,
         trajectory_tasks: 0,
+        held_escape: 0.0,
     };
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
@@ -225,6 +227,7 @@ fn baselines_ignore_a_residual_checkpoints_action_base() {
         tasks: 8,
         seed: 5,
         trajectory_tasks: 0,
+        held_escape: 0.0,
     };
     let a = evaluate_scenario(&robot, &plain, spec, &planners, None).unwrap();
     let b = evaluate_scenario(&robot, &residual, spec, &planners, None).unwrap();
@@ -255,6 +258,7 @@ fn sac_base_is_the_residual_base_alone_and_needs_an_action_base() {
         tasks: 8,
         seed: 5,
         trajectory_tasks: 0,
+        held_escape: 0.0,
     };
     let tool =
         evaluate_scenario(&robot, &plain, spec, &[PlannerKind::JointLinearTool], None).unwrap();
@@ -272,4 +276,87 @@ fn sac_base_is_the_residual_base_alone_and_needs_an_action_base() {
     let e = evaluate(&options).unwrap_err();
     assert!(matches!(e, EvalError::NoActionBase), "{e}");
     assert!(e.to_string().contains("action_base"), "{e}");
+}
+
+/// The longest run of cycles in which an arm that has not reached yet did not move.
+fn longest_hold(e: &EpisodeRecord) -> usize {
+    let t = e.trajectory.as_ref().expect("trajectory recorded");
+    let mut longest = 0;
+    for arm in 0..2 {
+        let end = e.reached_cycle[arm].unwrap_or(t.len() - 1);
+        let mut run = 0;
+        for k in 1..=end {
+            run = if t[k][arm] == t[k - 1][arm] {
+                run + 1
+            } else {
+                0
+            };
+            longest = longest.max(run);
+        }
+    }
+    longest
+}
+
+#[test]
+fn held_escape_moves_arms_the_safety_layer_holds_and_repeats_with_the_seed() {
+    // The default config's base alone (`sac-base`) on Table 5 tasks: where it runs into the
+    // other arm parked on its line, it is held for the rest of the task; with held escape 1 the
+    // held arm acts at random (full residual authority there), so those holds end.
+    let robot = robot();
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let env = TrainConfig::load(&root.join("configs/default.toml"))
+        .unwrap()
+        .env;
+    let spec = |p| TaskListSpec {
+        scenario: Scenario::Random,
+        tasks: 40,
+        seed: 0,
+        trajectory_tasks: 40,
+        held_escape: p,
+    };
+    let planners = [PlannerKind::SacBase];
+    let plain = evaluate_scenario(&robot, &env, spec(0.0), &planners, None).unwrap();
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| evaluate_scenario(&robot, &env, spec(1.0), &planners, None))
+            .unwrap()
+    };
+    let (escape, again) = (run(2), run(1));
+    assert_eq!(strip(&escape.records[0].1), strip(&again.records[0].1));
+    assert_eq!(escape.summaries[0].planner, "sac-base");
+
+    let long_holds = |r: &dual_arm_sac::evaluate::ScenarioResults| {
+        r.records[0]
+            .1
+            .iter()
+            .filter(|e| longest_hold(e) > 300)
+            .count()
+    };
+    let successes = |r: &dual_arm_sac::evaluate::ScenarioResults| {
+        r.records[0].1.iter().filter(|e| e.success).count()
+    };
+    let (holds_plain, holds_escape) = (long_holds(&plain), long_holds(&escape));
+    let (ok_plain, ok_escape) = (successes(&plain), successes(&escape));
+    println!(
+        "40 Table 5 tasks, sac-base: holds > 300 cycles {holds_plain} → {holds_escape}, reached {ok_plain} → {ok_escape}"
+    );
+    assert!(holds_plain >= 3, "{holds_plain}");
+    assert!(
+        holds_escape < holds_plain,
+        "{holds_escape} vs {holds_plain}"
+    );
+    assert!(ok_escape > ok_plain, "{ok_escape} vs {ok_plain}");
+
+    let bad = EvalOptions {
+        planners: planners.to_vec(),
+        held_escape: 1.5,
+        tasks: 1,
+        out_dir: std::env::temp_dir().join("dual-arm-eval-never"),
+        ..EvalOptions::default()
+    };
+    let e = evaluate(&bad).unwrap_err();
+    assert!(e.to_string().contains("--held-escape 1.5"), "{e}");
 }

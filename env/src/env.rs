@@ -83,6 +83,9 @@ pub struct ArmStep {
     pub truncated: bool,
     /// The arm acted this cycle; false while it waits, reached, for the other arm (no transition).
     pub active: bool,
+    /// The arm acted but did not move: the safety layer held it (every step it tried was
+    /// rejected), so its joint target is where it was.
+    pub held: bool,
     /// Tool position error after the cycle (m).
     pub pos_error_m: f64,
     /// Tool orientation error after the cycle (quaternion distance).
@@ -347,6 +350,9 @@ pub struct DualArmEnv {
     observations: [Observation; 2],
     cycle_in_round: usize,
     round_over: bool,
+    /// Per arm: the last cycle's safety layer held it (not part of checkpoints: only planners
+    /// wrapped for evaluation read it, between two cycles of one task).
+    held: [bool; 2],
     world: Option<DynamicWorld>,
     tracking_error_rad: f64,
     /// Each arm's smallest clearance (m) to the other arm at the current configuration: distance
@@ -413,6 +419,7 @@ impl DualArmEnv {
             observations: [[0.0; FULL_OBS_DIM]; 2],
             cycle_in_round: 0,
             round_over: false,
+            held: [false; 2],
             world,
             tracking_error_rad: 0.0,
             clearance_m: [f64::INFINITY; 2],
@@ -488,6 +495,12 @@ impl DualArmEnv {
         self.arms[index(side)].quat_error()
     }
 
+    /// Whether the safety layer held the arm in the last cycle (`ArmStep::held`; false before the
+    /// first cycle of a round).
+    pub fn held(&self, side: ArmSide) -> bool {
+        self.held[index(side)]
+    }
+
     /// Whether the round has ended (both reached, or truncated).
     pub fn round_over(&self) -> bool {
         self.round_over
@@ -547,6 +560,7 @@ impl DualArmEnv {
         }
         self.cycle_in_round = 0;
         self.round_over = false;
+        self.held = [false; 2];
         self.refresh_observations();
     }
 
@@ -911,10 +925,12 @@ impl DualArmEnv {
             terminated: terminated[i],
             truncated: timed_out && active[i] && !terminated[i],
             active: active[i],
+            held: active[i] && !proposals[i].moves,
             pos_error_m: self.arms[i].pos_error_m(),
             quat_error: self.arms[i].quat_error(),
             collision_indices: c_idx[i],
         };
+        self.held = [0, 1].map(|i| active[i] && !proposals[i].moves);
         Ok(StepResult {
             right: arm_step(0),
             left: arm_step(1),
@@ -986,6 +1002,7 @@ impl DualArmEnv {
         }
         self.cycle_in_round = 0;
         self.round_over = false;
+        self.held = [false; 2];
         self.tracking_error_rad = 0.0;
         self.refresh_observations();
         Ok(reached)

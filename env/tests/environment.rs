@@ -717,3 +717,109 @@ fn a_restored_snapshot_continues_exactly() {
     );
     assert!(run(&mut other, &actions[117..]) == expected);
 }
+
+#[test]
+fn the_last_collision_prone_envs_draw_collision_prone_tasks_and_the_others_are_unchanged() {
+    let robot = robot();
+    let plain = EnvConfig {
+        max_steps: 3,
+        ..EnvConfig::default()
+    };
+    let mixed = EnvConfig {
+        collision_prone_envs: 2,
+        ..plain.clone()
+    };
+    let mut a = VecEnv::new(Arc::clone(&robot), &plain, 7).unwrap();
+    let mut b = VecEnv::new(Arc::clone(&robot), &mixed, 7).unwrap();
+    let scenarios: Vec<Scenario> = b.envs().iter().map(|e| e.scenario()).collect();
+    assert_eq!(
+        scenarios,
+        [
+            Scenario::Random,
+            Scenario::Random,
+            Scenario::CollisionProne,
+            Scenario::CollisionProne
+        ]
+    );
+    let w = mixed.collision_prone_half_width_m;
+    let actions = vec![[[0.0f32; 8]; 2]; 4];
+    let mut prone_rounds = 0;
+    let mut outside_zone_plain = 0;
+    // Rounds of 3 cycles at the curriculum's first S (0.5): each env's start is checked at the
+    // first cycle of every round, its target throughout.
+    for _ in 0..300 {
+        for (i, (ea, eb)) in a.envs().iter().zip(b.envs()).enumerate() {
+            for side in [ArmSide::Right, ArmSide::Left] {
+                let target_y = eb.target_tool(side).translation.vector.y;
+                let arm = robot.arm(side);
+                let start_y = arm.fk(eb.joints(side)).tool.translation.vector.y;
+                if i >= 2 {
+                    assert!(target_y.abs() <= w + 1e-9, "env {i} target y {target_y}");
+                    if eb.cycle_in_round() == 0 {
+                        assert!(start_y.abs() <= w + 1e-9, "env {i} start y {start_y}");
+                    }
+                } else {
+                    // The random envs are the same environments as without the switch.
+                    assert_eq!(ea.joints(side), eb.joints(side));
+                    assert_eq!(ea.target_joints(side), eb.target_joints(side));
+                    if target_y.abs() > w {
+                        outside_zone_plain += 1;
+                    }
+                }
+            }
+            if i >= 2 && eb.cycle_in_round() == 0 {
+                prone_rounds += 1;
+            }
+        }
+        a.step(&actions).unwrap();
+        b.step(&actions).unwrap();
+    }
+    assert!(
+        prone_rounds >= 100,
+        "{prone_rounds} collision-prone rounds checked"
+    );
+    // Without the switch most targets lie outside the zone, so the check above can fail.
+    assert!(outside_zone_plain > 300, "{outside_zone_plain}");
+}
+
+#[test]
+fn held_is_an_active_arm_that_did_not_move() {
+    // Random actions on collision-prone tasks: the safety layer holds arms often. In kinematic
+    // mode a held arm's joints are exactly the previous ones; an arm that did not move was held
+    // (a step that is accepted moves it).
+    let robot = robot();
+    let config = EnvConfig {
+        scenario: Scenario::CollisionProne,
+        max_steps: 100,
+        ..EnvConfig::default()
+    };
+    let curriculum = Curriculum::final_values(config.curriculum);
+    let mut env = DualArmEnv::new(Arc::clone(&robot), &config, 3, 1.0).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let (mut held, mut still_not_held) = (0, 0);
+    for _ in 0..6_000 {
+        if env.round_over() {
+            env.reset(1.0).unwrap();
+            assert!(!env.held(ArmSide::Right) && !env.held(ArmSide::Left));
+        }
+        let before = [*env.joints(ArmSide::Right), *env.joints(ArmSide::Left)];
+        let mut actions = [[0.0f32; 8]; 2];
+        for v in actions.iter_mut().flatten() {
+            *v = rng.random_range(-1.0..=1.0);
+        }
+        let r = env.step(&actions, &curriculum).unwrap();
+        for (i, side) in [ArmSide::Right, ArmSide::Left].into_iter().enumerate() {
+            let step = r.arm(side);
+            assert_eq!(step.held, env.held(side));
+            let still = *env.joints(side) == before[i];
+            if step.held {
+                held += 1;
+                assert!(still && step.active && step.events.any());
+            } else if still && step.active {
+                still_not_held += 1;
+            }
+        }
+    }
+    assert!(held > 200, "{held} held arm-cycles");
+    assert_eq!(still_not_held, 0);
+}

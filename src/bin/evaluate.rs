@@ -67,6 +67,10 @@ struct Args {
     /// Tasks per scenario and planner drawn as trajectory pictures.
     #[arg(long, default_value_t = 2)]
     plot_tasks: usize,
+    /// `sac` and `sac-base`: probability that an arm the safety layer held in its last cycle
+    /// acts uniformly at random (0 = off).
+    #[arg(long, default_value_t = 0.0)]
+    held_escape: f64,
 }
 
 fn main() {
@@ -127,6 +131,7 @@ fn run() -> Result<()> {
         max_steps: args.max_steps,
         out_dir: args.out,
         plot_tasks: args.plot_tasks,
+        held_escape: args.held_escape,
     };
     let started = Instant::now();
     let results = evaluate(&options).context("evaluation failed")?;

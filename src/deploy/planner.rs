@@ -18,6 +18,10 @@
 //! "Reached": an arm whose measured tool is within the manifest tolerances of its target is held
 //! (its joint target is its measured joints; its policy does not run), as training holds a reached
 //! arm; `ArmOutput::reached` says whether the arm is within tolerance after this cycle's move.
+//!
+//! Held escape ([`Planner::set_held_escape`], off by default): an arm that the safety layer held
+//! in the last cycle (`ArmOutput::held`) acts uniformly at random with a probability instead of
+//! repeating the policy's rejected action — the evaluation's `--held-escape`, draw for draw.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -30,6 +34,8 @@ use dual_arm_env::env::{
 use dual_arm_env::observation::{FULL_OBS_DIM, ObservationSpec};
 use dual_arm_env::{ArmSide, DualArmRobot};
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 
 use super::DeployError;
 use super::error::io;
@@ -73,8 +79,12 @@ impl ToolTarget {
 pub struct ArmOutput {
     /// The joint targets to send to the arm's joint controllers this cycle (rad).
     pub joint_targets_rad: [f64; 7],
-    /// The policy's action tanh(mean) (zeros when the arm was held as reached).
+    /// The action applied: the policy's tanh(mean) (zeros when the arm was held as reached),
+    /// or the held escape's random one.
     pub action: [f32; 8],
+    /// The safety layer held the arm this cycle: every step it tried was rejected, its joint
+    /// target is its measured joints.
+    pub held: bool,
     /// The policy ran this cycle (the arm was not yet within tolerance).
     pub active: bool,
     /// Within the tolerances of the target after this cycle's move.
@@ -128,6 +138,10 @@ pub struct Planner {
     targets: [Option<TargetCache>; 2],
     observations: [[f32; FULL_OBS_DIM]; 2],
     started: bool,
+    /// Held escape: probability and its RNG.
+    escape: Option<(f64, ChaCha8Rng)>,
+    /// Per arm: held by the safety layer in the last cycle.
+    last_held: [bool; 2],
 }
 
 const SIDES: [ArmSide; 2] = [ArmSide::Right, ArmSide::Left];
@@ -297,6 +311,8 @@ impl Planner {
             targets: [None; 2],
             observations: [[0.0; FULL_OBS_DIM]; 2],
             started: false,
+            escape: None,
+            last_held: [false; 2],
         })
     }
 
@@ -330,6 +346,27 @@ impl Planner {
     pub fn reset(&mut self) {
         self.targets = [None; 2];
         self.started = false;
+        self.last_held = [false; 2];
+    }
+
+    /// Held escape: from the next cycle on, an arm that the safety layer held in its last cycle
+    /// acts uniformly at random with `probability` (0 switches it off), drawn from a ChaCha8
+    /// stream seeded with `seed`. Every random action goes through the same safety layer, so it
+    /// moves the arm only where a step is allowed (what it gains in evaluation: README, Results).
+    ///
+    /// # Errors
+    /// [`DeployError::Input`] (field `held_escape`) unless `probability` is in [0, 1].
+    pub fn set_held_escape(&mut self, probability: f64, seed: u64) -> Result<(), DeployError> {
+        if !(0.0..=1.0).contains(&probability) {
+            return Err(DeployError::Input {
+                field: "held_escape",
+                index: 0,
+                value: probability,
+                reason: "is a probability: must be in [0, 1]",
+            });
+        }
+        self.escape = (probability > 0.0).then(|| (probability, ChaCha8Rng::seed_from_u64(seed)));
+        Ok(())
     }
 
     fn validate(joints: [&[f64; 7]; 2], targets: [&ToolTarget; 2]) -> Result<(), DeployError> {
@@ -448,14 +485,28 @@ impl Planner {
                 }
             }
         }
+        // Drawn from a copy, kept only if the cycle succeeds: the planner is unchanged on error.
+        let mut escape = self.escape.clone();
+        if let Some((probability, rng)) = &mut escape {
+            for (i, action) in actions.iter_mut().enumerate() {
+                if self.last_held[i] && rng.random::<f64>() < *probability {
+                    for a in action.iter_mut() {
+                        *a = rng.random_range(-1.0f32..=1.0);
+                    }
+                }
+            }
+        }
         let result = self.env.step(&actions, &self.tolerances)?;
         self.targets = caches;
         self.started = true;
+        self.escape = escape;
+        self.last_held = [result.right.held, result.left.held];
         let arm = |i: usize, side: ArmSide| {
             let s = result.arm(side);
             ArmOutput {
                 joint_targets_rad: *self.env.joints(side),
                 action: actions[i],
+                held: s.held,
                 active: s.active,
                 reached: self.env.reached(side),
                 events: s.events,

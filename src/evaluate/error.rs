@@ -25,6 +25,9 @@ pub enum EvalError {
         "planner sac-base needs a config with an action base (env.action_base = \"joint-linear\")"
     )]
     NoActionBase,
+    /// `--held-escape` outside [0, 1].
+    #[error("--held-escape {0}: a probability, must be in [0, 1]")]
+    HeldEscape(f64),
     /// The checkpoint directory has no agents.
     #[error("checkpoint {path}: {message}")]
     Checkpoint {

@@ -3,6 +3,7 @@
 //! plots.
 
 mod error;
+mod held_escape;
 mod options;
 mod plots;
 mod report;
@@ -11,6 +12,7 @@ mod sac_planner;
 mod summary;
 
 pub use error::EvalError;
+pub use held_escape::HeldEscape;
 pub use options::{EvalOptions, PlannerKind};
 pub use plots::{write_rate_chart, write_trajectory_picture};
 pub use report::{ScenarioResults, markdown_tables, write_results};

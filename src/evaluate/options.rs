@@ -90,6 +90,9 @@ pub struct EvalOptions {
     pub out_dir: PathBuf,
     /// Tasks per scenario and planner drawn as trajectory pictures (default: 2).
     pub plot_tasks: usize,
+    /// `sac` and `sac-base`: probability that an arm held in its last cycle acts uniformly at
+    /// random (default: 0, off; see `HeldEscape`).
+    pub held_escape: f64,
 }
 
 impl Default for EvalOptions {
@@ -109,6 +112,7 @@ impl Default for EvalOptions {
             max_steps: None,
             out_dir: PathBuf::from("evaluation"),
             plot_tasks: 2,
+            held_escape: 0.0,
         }
     }
 }

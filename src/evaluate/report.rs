@@ -44,12 +44,20 @@ pub fn markdown_tables(results: &EvalResults, options: &EvalOptions) -> String {
     for s in &results.scenarios {
         let _ = writeln!(
             md,
-            "### {} ({} tasks, seed {}, {:?} mode, timeout {} cycles)\n",
+            "### {} ({} tasks, seed {}, {:?} mode, timeout {} cycles{})\n",
             table_number(s.scenario),
             s.tasks.len(),
             options.seed,
             results.env.mode,
-            results.env.max_steps
+            results.env.max_steps,
+            if options.held_escape > 0.0 {
+                format!(
+                    ", sac and sac-base with held escape {}",
+                    options.held_escape
+                )
+            } else {
+                String::new()
+            }
         );
         md.push_str("| Method/Item | Success | Self-Collision | Joint Limit | Reach | Singularity | Time to target (s) | Tool path (m) | Plan (ms/task) | Compute (ms/cycle) |\n");
         md.push_str("|---|---|---|---|---|---|---|---|---|---|\n");
@@ -94,6 +102,7 @@ struct JsonResults<'a> {
     tasks: usize,
     mode: dual_arm_env::config::SimMode,
     max_steps: usize,
+    held_escape: f64,
     checkpoint: Option<String>,
     scenarios: Vec<JsonScenario<'a>>,
 }
@@ -126,6 +135,7 @@ pub fn write_results(
         tasks: options.tasks,
         mode: results.env.mode,
         max_steps: results.env.max_steps,
+        held_escape: options.held_escape,
         checkpoint: options.checkpoint.as_ref().map(|p| p.display().to_string()),
         scenarios: results
             .scenarios

@@ -14,10 +14,13 @@ use dual_arm_env::planners::{
     RrtConnect, WorkspaceLinear, run_episode, sample_tasks,
 };
 use dual_arm_env::task::{Task, TaskSampler};
+use dual_arm_env::vec_env::env_seed;
 use rayon::prelude::*;
 
 use super::report::ScenarioResults;
-use super::{EvalError, EvalOptions, PlannerKind, PlannerSummary, SacPlanner, resolve_checkpoint};
+use super::{
+    EvalError, EvalOptions, HeldEscape, PlannerKind, PlannerSummary, SacPlanner, resolve_checkpoint,
+};
 use crate::train::TrainConfig;
 
 /// `sac-base`: zero actions, so that each arm makes its action base's step alone.
@@ -48,7 +51,7 @@ pub struct EvalResults {
 }
 
 /// One scenario's task list.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TaskListSpec {
     /// The scenario.
     pub scenario: Scenario,
@@ -58,6 +61,9 @@ pub struct TaskListSpec {
     pub seed: u64,
     /// Records of the first this many tasks keep their trajectories.
     pub trajectory_tasks: usize,
+    /// `sac` and `sac-base`: probability that an arm held in its last cycle acts at random
+    /// ([`HeldEscape`]); 0 leaves them as they are.
+    pub held_escape: f64,
 }
 
 /// Runs `planners` on the task list of `spec` (S = 1, final tolerances).
@@ -73,6 +79,7 @@ pub fn evaluate_scenario(
         tasks: n,
         seed,
         trajectory_tasks,
+        held_escape,
     } = spec;
     let sampler = TaskSampler {
         scenario,
@@ -114,6 +121,9 @@ pub fn evaluate_scenario(
                     PlannerKind::Sac => Box::new(sac.ok_or(EvalError::MissingCheckpoint)?.clone()),
                     PlannerKind::SacBase => Box::new(ZeroResidual),
                 };
+                if held_escape > 0.0 && matches!(kind, PlannerKind::Sac | PlannerKind::SacBase) {
+                    planner = Box::new(HeldEscape::new(planner, held_escape, env_seed(seed, i)));
+                }
                 let options = EpisodeOptions {
                     record_trajectory: i < trajectory_tasks,
                 };
@@ -156,6 +166,9 @@ fn load_config(
 /// Runs the whole evaluation and writes results.md, results.json and the PNGs to
 /// `options.out_dir`.
 pub fn evaluate(options: &EvalOptions) -> Result<EvalResults, EvalError> {
+    if !(0.0..=1.0).contains(&options.held_escape) {
+        return Err(EvalError::HeldEscape(options.held_escape));
+    }
     let (config, ckpt) = load_config(options)?;
     let mut env = config.env.clone();
     if let Some(mode) = options.mode {
@@ -194,6 +207,7 @@ pub fn evaluate(options: &EvalOptions) -> Result<EvalResults, EvalError> {
                 tasks: options.tasks,
                 seed: options.seed,
                 trajectory_tasks: options.plot_tasks,
+                held_escape: options.held_escape,
             };
             evaluate_scenario(&robot, &env, spec, &options.planners, sac.as_ref())
         })
