@@ -489,7 +489,8 @@ impl Planner {
         let mut escape = self.escape.clone();
         if let Some((probability, rng)) = &mut escape {
             for (i, action) in actions.iter_mut().enumerate() {
-                if self.last_held[i] && rng.random::<f64>() < *probability {
+                // An arm within tolerance now is held as reached whatever its action.
+                if self.last_held[i] && !held[i] && rng.random::<f64>() < *probability {
                     for a in action.iter_mut() {
                         *a = rng.random_range(-1.0f32..=1.0);
                     }
