@@ -13,7 +13,7 @@ use dual_arm_env::config::Scenario;
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::DualArmEnv;
 use dual_arm_env::observation::ObservationSpec;
-use dual_arm_env::task::TaskSampler;
+use dual_arm_env::task::{Task, TaskSampler};
 use dual_arm_env::vec_env::env_seed;
 use dual_arm_env::{ArmSide, DualArmRobot};
 use dual_arm_sac::deploy::manifest::{config_sha256, sha256_hex};
@@ -192,6 +192,14 @@ fn the_bundle_is_complete_and_its_weights_read_with_a_plain_safetensors_reader()
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// Both arms' targets of a task, θ_tar near the drawn target joints as in training.
+fn training_targets(task: &Task) -> [ToolTarget; 2] {
+    [&task.right, &task.left].map(|t| ToolTarget {
+        near_joints_rad: Some(t.target_joints),
+        ..ToolTarget::from_isometry(&t.target_tool)
+    })
+}
+
 #[test]
 fn planner_step_gives_the_joint_targets_of_the_training_policy_and_environment() {
     let dir = scratch("equivalence");
@@ -212,11 +220,7 @@ fn planner_step_gives_the_joint_targets_of_the_training_policy_and_environment()
         let task = sampler.sample(&robot, 1.0, &mut rng).unwrap();
         env.start_round(task);
         planner.reset();
-        // θ_tar near the drawn target joints, as in training.
-        let targets = [&task.right, &task.left].map(|t| ToolTarget {
-            near_joints_rad: Some(t.target_joints),
-            ..ToolTarget::from_isometry(&t.target_tool)
-        });
+        let targets = training_targets(&task);
         for _ in 0..150 {
             let joints = SIDES.map(|s| *env.joints(s));
             // Training side: Burn policy on the env's observation, env step.
@@ -348,10 +352,7 @@ fn planner_held_escape_replays_the_evaluations_held_escape_run() {
         }
         replayed += 1;
         let task = &results.tasks[i];
-        let targets = [&task.right, &task.left].map(|t| ToolTarget {
-            near_joints_rad: Some(t.target_joints),
-            ..ToolTarget::from_isometry(&t.target_tool)
-        });
+        let targets = training_targets(task);
         planner.reset();
         planner.set_held_escape(1.0, env_seed(0, i)).unwrap();
         let mut joints = trajectory[0];

@@ -86,6 +86,15 @@ fn strip(records: &[EpisodeRecord]) -> Vec<EpisodeRecord> {
     records.iter().map(|e| e.without_timing()).collect()
 }
 
+/// Runs `f` on a rayon pool of `threads` threads.
+fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
+
 fn robot() -> Arc<DualArmRobot> {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("models/dual_arm.toml");
     Arc::new(DualArmRobot::load(&path).unwrap())
@@ -111,12 +120,10 @@ fn results_do_not_depend_on_the_thread_count_and_repeat_with_the_seed() {
         held_escape: 0.0,
     };
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| evaluate_scenario(&robot, &env, spec(42), &planners, None))
-            .unwrap()
+        on_threads(threads, || {
+            evaluate_scenario(&robot, &env, spec(42), &planners, None)
+        })
+        .unwrap()
     };
     let (a, b) = (run(1), run(2));
     assert_eq!(a.tasks, b.tasks);
@@ -317,12 +324,10 @@ fn held_escape_moves_arms_the_safety_layer_holds_and_repeats_with_the_seed() {
     let planners = [PlannerKind::SacBase];
     let plain = evaluate_scenario(&robot, &env, spec(0.0), &planners, None).unwrap();
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| evaluate_scenario(&robot, &env, spec(1.0), &planners, None))
-            .unwrap()
+        on_threads(threads, || {
+            evaluate_scenario(&robot, &env, spec(1.0), &planners, None)
+        })
+        .unwrap()
     };
     let (escape, again) = (run(2), run(1));
     assert_eq!(strip(&escape.records[0].1), strip(&again.records[0].1));

@@ -917,6 +917,7 @@ impl DualArmEnv {
         self.round_over = succeeded || timed_out;
         let c_idx = self.refresh_observations();
 
+        self.held = [0, 1].map(|i| active[i] && !proposals[i].moves);
         let arm_step = |i: usize| ArmStep {
             observation: self.observations[i],
             reward: rewards[i],
@@ -925,12 +926,11 @@ impl DualArmEnv {
             terminated: terminated[i],
             truncated: timed_out && active[i] && !terminated[i],
             active: active[i],
-            held: active[i] && !proposals[i].moves,
+            held: self.held[i],
             pos_error_m: self.arms[i].pos_error_m(),
             quat_error: self.arms[i].quat_error(),
             collision_indices: c_idx[i],
         };
-        self.held = [0, 1].map(|i| active[i] && !proposals[i].moves);
         Ok(StepResult {
             right: arm_step(0),
             left: arm_step(1),

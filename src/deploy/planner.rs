@@ -34,7 +34,7 @@ use dual_arm_env::env::{
 use dual_arm_env::observation::{FULL_OBS_DIM, ObservationSpec};
 use dual_arm_env::{ArmSide, DualArmRobot};
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::DeployError;
@@ -42,6 +42,7 @@ use super::error::io;
 use super::manifest::{ArmFiles, MANIFEST_FILE, Manifest, sha256_hex};
 use super::native_policy::NativePolicy;
 use super::weights::{from_safetensors, layer_shapes};
+use crate::random_action::random_action_with_probability;
 use crate::sac::PolicyNetwork;
 
 /// A target tool pose of one arm (world frame).
@@ -490,10 +491,8 @@ impl Planner {
         if let Some((probability, rng)) = &mut escape {
             for (i, action) in actions.iter_mut().enumerate() {
                 // An arm within tolerance now is held as reached whatever its action.
-                if self.last_held[i] && !held[i] && rng.random::<f64>() < *probability {
-                    for a in action.iter_mut() {
-                        *a = rng.random_range(-1.0f32..=1.0);
-                    }
+                if self.last_held[i] && !held[i] {
+                    random_action_with_probability(*probability, rng, action);
                 }
             }
         }

@@ -9,8 +9,10 @@ use dual_arm_env::ArmSide;
 use dual_arm_env::env::DualArmEnv;
 use dual_arm_env::planners::{Command, Planner};
 use dual_arm_env::task::Task;
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+
+use crate::random_action::random_action_with_probability;
 
 /// `inner` with random actions for held arms.
 pub struct HeldEscape {
@@ -43,10 +45,12 @@ impl Planner for HeldEscape {
         let mut command = self.inner.command(env);
         if let Command::Actions(actions) = &mut command {
             for (i, side) in [ArmSide::Right, ArmSide::Left].into_iter().enumerate() {
-                if env.held(side) && self.rng.random::<f64>() < self.probability {
-                    for a in actions[i].iter_mut() {
-                        *a = self.rng.random_range(-1.0f32..=1.0);
-                    }
+                if env.held(side) {
+                    random_action_with_probability(
+                        self.probability,
+                        &mut self.rng,
+                        &mut actions[i],
+                    );
                 }
             }
         }

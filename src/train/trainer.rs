@@ -22,6 +22,7 @@ use super::config::{GuideConfig, TrainConfig};
 use super::metrics::{IntervalRow, MetricsLog, RoundRecord};
 use super::plots::{PlotError, write_learning_curves};
 use super::tensorboard::EventWriter;
+use crate::random_action::random_action_with_probability;
 use crate::sac::{AgentError, ConfigError, DualAgents, UpdateStats};
 
 /// Name of the checkpoint folder inside a run directory.
@@ -474,11 +475,7 @@ pub fn explore_after_collisions(
     }
     for (i, flags) in collided.iter().enumerate() {
         for (a, _) in flags.iter().enumerate().filter(|(_, c)| **c) {
-            if rng.random::<f64>() < p {
-                actions[a][i * 8..(i + 1) * 8]
-                    .iter_mut()
-                    .for_each(|v| *v = rng.random_range(-1.0..=1.0));
-            }
+            random_action_with_probability(p, rng, &mut actions[a][i * 8..(i + 1) * 8]);
         }
     }
 }
