@@ -295,12 +295,65 @@ struct Replaying {
 /// observation and flag comes back, and what is left over is the checkpoint's held action.
 #[test]
 fn held_actions_become_one_transition_per_decision() {
-    const K: u64 = 7;
     let mut config = smoke();
-    config.train.action_repeat = K;
-    let dir = fresh_dir("repeat");
+    config.train.action_repeat = 7;
+    let replayed = replay_matches_the_environment(&config, "repeat");
+    // Both kinds happened: decisions held for K cycles and decisions cut short by a round's end.
+    assert!(
+        replayed.full > 100 && replayed.short > 5,
+        "{} full, {} short",
+        replayed.full,
+        replayed.short
+    );
+}
+
+/// One transition per arm and cycle (the paper's data path): the replay rows a run stored are a
+/// replay of the environments with the stored actions — through safety-layer holds, an arm
+/// waiting after it reached (no rows), terminations, truncations and round resets.
+#[test]
+fn replay_rows_are_the_environment_replayed_with_the_stored_actions() {
+    let mut config = smoke();
+    config.env.scenario = Scenario::CollisionProne;
+    // Loose tolerances so that arms reach and wait within the smoke run's short rounds.
+    config.env.curriculum.pos_tolerance_start_m = 0.3;
+    config.env.curriculum.quat_tolerance_start = 1.5;
+    config.env.curriculum.pos_tolerance_final_m = 0.3;
+    config.env.curriculum.quat_tolerance_final = 1.5;
+    let r = replay_matches_the_environment(&config, "replay");
+    assert_eq!(r.short, 0, "one cycle per transition");
+    // Every case happened, so the comparison covered it.
+    assert!(
+        r.full > 500 && r.held > 20 && r.waiting > 20 && r.terminated > 5 && r.truncated > 5,
+        "{r:?}"
+    );
+}
+
+/// What a replay check covered.
+#[derive(Debug, Default)]
+struct Replayed {
+    /// Transitions spanning `action_repeat` cycles.
+    full: usize,
+    /// Transitions cut short by the arm's round ending.
+    short: usize,
+    /// Cycles in which the safety layer held an active arm.
+    held: usize,
+    /// Cycles of an arm waiting after it reached.
+    waiting: usize,
+    /// Transitions stored as terminated.
+    terminated: usize,
+    /// Transitions stored as truncated.
+    truncated: usize,
+}
+
+/// Trains `config` into a fresh run, then re-simulates its environments from the same seed with
+/// the stored actions (each held `action_repeat` cycles) and asserts that every stored
+/// observation, summed reward, next observation and flag comes back, that every transition is
+/// accounted for, and that what is left over is the checkpoint's held action.
+fn replay_matches_the_environment(config: &TrainConfig, name: &str) -> Replayed {
+    let k = config.train.action_repeat;
+    let dir = fresh_dir(name);
     train(
-        &config,
+        config,
         &options(&dir, false),
         &mut dual_arm_sac::train::NoHooks,
     )
@@ -310,7 +363,7 @@ fn held_actions_become_one_transition_per_decision() {
     let mut venv = VecEnv::new(robot, &config.env, config.train.seed).unwrap();
     let (n, dim) = (venv.len(), config.sac.obs_dim);
     let sides = [ArmSide::Right, ArmSide::Left];
-
+    let mut covered = Replayed::default();
     // Per environment and arm: the stored transitions, oldest first.
     let mut queues: Vec<[VecDeque<Stored>; 2]> = (0..n)
         .map(|i| {
@@ -334,7 +387,6 @@ fn held_actions_become_one_transition_per_decision() {
         })
         .collect();
     let mut current: Vec<[Option<Replaying>; 2]> = vec![[None, None]; n];
-    let (mut full, mut short) = (0, 0);
     for _ in 0..state.step {
         let mut pairs = vec![[[0.0f32; 8]; 2]; n];
         for i in 0..n {
@@ -375,12 +427,14 @@ fn held_actions_become_one_transition_per_decision() {
                 if !step.active {
                     // The decision taken for an arm that is done is never stored.
                     current[i][a] = None;
+                    covered.waiting += 1;
                     continue;
                 }
+                covered.held += usize::from(step.held);
                 let d = current[i][a].as_mut().unwrap();
                 d.cycles += 1;
                 d.reward += step.reward;
-                if d.cycles < K && !step.terminated && !step.truncated && !r.round_ended {
+                if d.cycles < k && !step.terminated && !step.truncated && !r.round_ended {
                     continue;
                 }
                 let t = d
@@ -397,11 +451,13 @@ fn held_actions_become_one_transition_per_decision() {
                     (t.terminated, t.truncated),
                     (step.terminated, step.truncated)
                 );
-                if d.cycles == K {
-                    full += 1;
+                if d.cycles == k {
+                    covered.full += 1;
                 } else {
-                    short += 1;
+                    covered.short += 1;
                 }
+                covered.terminated += usize::from(t.terminated);
+                covered.truncated += usize::from(t.truncated);
                 current[i][a] = None;
             }
         }
@@ -420,7 +476,7 @@ fn held_actions_become_one_transition_per_decision() {
                     reward,
                 }) => {
                     assert_eq!((*cycles, *reward), (held.cycles, held.reward));
-                    assert!(*cycles < K);
+                    assert!(*cycles < k);
                 }
                 None => assert_eq!(held.cycles, 0),
                 Some(_) => panic!("a stored transition did not end, env {i} arm {a}"),
@@ -428,13 +484,12 @@ fn held_actions_become_one_transition_per_decision() {
         }
     }
     assert_eq!(
-        full + short,
+        (covered.full + covered.short) as u64,
         state.transitions[0] + state.transitions[1],
         "every transition replayed"
     );
-    // Both kinds happened: decisions held for K cycles and decisions cut short by a round's end.
-    assert!(full > 100 && short > 5, "{full} full, {short} short");
     std::fs::remove_dir_all(&dir).unwrap();
+    covered
 }
 
 #[test]

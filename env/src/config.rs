@@ -262,8 +262,13 @@ pub struct EnvConfig {
     pub action_quat_scale: f64,
     /// Arm-angle change per unit action per cycle, in units of π rad (default: 1/100).
     pub action_arm_angle_scale: f64,
-    /// Joint speed above which the singularity clamp acts (default: π rad/s).
+    /// Joint speed above which the singularity clamp acts (default: π rad/s, the paper's text).
     pub max_joint_speed_rad_s: f64,
+    /// Per-joint weights of the singularity clamp: where some joint's weighted step
+    /// w_k·|Δθ_k| would exceed `max_joint_speed_rad_s · cycle_s`, the whole joint step is scaled
+    /// down (its direction kept) until none does (default: [1; 7], the paper's text). The authors'
+    /// code weights joints 2, 4 and 6 ×3 and allows 0.33 rad per cycle (41.25 rad/s).
+    pub joint_speed_weights: [f64; 7],
     /// Cycles after which a round is truncated for both arms (default: 1000).
     pub max_steps: usize,
     /// Half width of the collision-prone zone |y| ≤ w (default: 0.20 m).
@@ -329,6 +334,7 @@ impl Default for EnvConfig {
             action_quat_scale: 1.0 / 100.0,
             action_arm_angle_scale: 1.0 / 100.0,
             max_joint_speed_rad_s: std::f64::consts::PI,
+            joint_speed_weights: [1.0; 7],
             max_steps: 1000,
             collision_prone_half_width_m: 0.20,
             scenario: Scenario::Random,
@@ -409,6 +415,14 @@ impl EnvConfig {
         positive("action_quat_scale", self.action_quat_scale)?;
         positive("action_arm_angle_scale", self.action_arm_angle_scale)?;
         positive("max_joint_speed_rad_s", self.max_joint_speed_rad_s)?;
+        for w in self.joint_speed_weights {
+            check(
+                w.is_finite() && w > 0.0,
+                "joint_speed_weights",
+                format!("{:?}", self.joint_speed_weights),
+                "every weight must be finite and > 0",
+            )?;
+        }
         check(
             self.residual_scale > 0.0 && self.residual_scale <= 1.0,
             "residual_scale",
@@ -540,8 +554,16 @@ impl EnvConfig {
         Ok(())
     }
 
-    /// The largest joint step per cycle before the singularity clamp acts (rad).
+    /// The largest weighted joint step per cycle before the singularity clamp acts (rad).
     pub fn max_joint_step_rad(&self) -> f64 {
         self.max_joint_speed_rad_s * self.cycle_s
+    }
+
+    /// The largest step per cycle of the joint-space planners' fastest joint (rad): the paper's
+    /// π rad/s, or less where the singularity clamp is tighter for some joint, so that the
+    /// baselines move at the same pace whichever clamp the environment uses and never trip it.
+    pub fn planner_joint_step_rad(&self) -> f64 {
+        let heaviest = self.joint_speed_weights.iter().copied().fold(0.0, f64::max);
+        (std::f64::consts::PI * self.cycle_s).min(self.max_joint_step_rad() / heaviest)
     }
 }

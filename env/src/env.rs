@@ -720,15 +720,19 @@ impl DualArmEnv {
                 ..Events::default()
             });
         }
-        let max_step = c.max_joint_step_rad();
+        // The largest weighted step against the limit; above it the whole step is shortened,
+        // keeping its direction in joint space (as the authors' controller does).
+        let ratio = (0..7)
+            .map(|k| c.joint_speed_weights[k] * (solution[k] - state.joints[k]).abs())
+            .fold(0.0, f64::max)
+            / c.max_joint_step_rad();
         let mut joints = solution;
         let mut events = Events::default();
-        for (j, cur) in joints.iter_mut().zip(state.joints.iter()) {
-            let step = *j - cur;
-            if step.abs() > max_step {
-                *j = cur + step.clamp(-max_step, max_step);
-                events.singularity = true;
+        if ratio > 1.0 {
+            for (j, cur) in joints.iter_mut().zip(state.joints.iter()) {
+                *j = cur + (*j - cur) / ratio;
             }
+            events.singularity = true;
         }
         Proposal {
             joints,
@@ -1040,8 +1044,7 @@ impl DualArmEnv {
                 target_quat: s.target_quat,
                 collision_indices: &c[i],
                 joints_rad: &s.joints,
-                lower_rad: &lim.lower_rad,
-                upper_rad: &lim.upper_rad,
+                limits: lim,
                 elbow: s.fk.elbow,
                 wrist: s.fk.wrist,
                 target_joints_rad: &s.target_joints_phi0,

@@ -9,6 +9,7 @@ use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::config::ObservationGroups;
+use crate::robot::JointLimits;
 
 /// The full observation length of Table 3.
 pub const FULL_OBS_DIM: usize = 55;
@@ -68,10 +69,8 @@ pub struct ObsInput<'a> {
     pub collision_indices: &'a [f64; 15],
     /// Current joints.
     pub joints_rad: &'a [f64; 7],
-    /// Joint lower limits.
-    pub lower_rad: &'a [f64; 7],
-    /// Joint upper limits.
-    pub upper_rad: &'a [f64; 7],
+    /// Joint limits (continuous joints are read modulo 2π).
+    pub limits: &'a JointLimits,
     /// Elbow point.
     pub elbow: Point3<f64>,
     /// Wrist point.
@@ -83,6 +82,15 @@ pub struct ObsInput<'a> {
 /// Eq. 17 with θ_mu = 1: 2(θ − θmin)/|θmax − θmin| − 1, in [−1, 1] inside the limits.
 pub fn joint_limit_index(theta: f64, lower: f64, upper: f64) -> f64 {
     2.0 * (theta - lower) / (upper - lower).abs() - 1.0
+}
+
+/// Joint `i`'s joint-limit index, a continuous joint's angle wrapped into its one-turn range.
+fn index_of(limits: &JointLimits, i: usize, theta: f64) -> f64 {
+    joint_limit_index(
+        limits.in_range_rad(i, theta),
+        limits.lower_rad[i],
+        limits.upper_rad[i],
+    )
 }
 
 fn dot4(a: &[f64; 4], b: &[f64; 4]) -> f64 {
@@ -272,11 +280,7 @@ impl ObservationSpec {
         }
         if g.j_info {
             for i in 0..7 {
-                push(joint_limit_index(
-                    input.joints_rad[i],
-                    input.lower_rad[i],
-                    input.upper_rad[i],
-                ));
+                push(index_of(input.limits, i, input.joints_rad[i]));
             }
             rel(&input.elbow).iter().for_each(|&c| push(c));
             rel(&input.wrist).iter().for_each(|&c| push(c));
@@ -286,11 +290,7 @@ impl ObservationSpec {
         }
         if g.theta_tar {
             for i in 0..7 {
-                let v = joint_limit_index(
-                    input.target_joints_rad[i],
-                    input.lower_rad[i],
-                    input.upper_rad[i],
-                );
+                let v = index_of(input.limits, i, input.target_joints_rad[i]);
                 push(v.clamp(-THETA_TAR_BOUND, THETA_TAR_BOUND));
             }
         }

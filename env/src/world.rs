@@ -171,7 +171,12 @@ impl RobotWorld {
                 &mut world.bodies,
             );
             let align = align_x_to(&arm.local_axes[k]);
-            let (lo, hi) = (arm.limits.lower_rad[k], arm.limits.upper_rad[k]);
+            // A continuous joint has no stop (a range no motion reaches stands in for none).
+            let (lo, hi) = if arm.limits.continuous[k] {
+                (-1e6, 1e6)
+            } else {
+                (arm.limits.lower_rad[k], arm.limits.upper_rad[k])
+            };
             let joint = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
                 .local_frame1(pose(&(arm.joint_origins[k] * align)))
                 .local_frame2(pose(&align))

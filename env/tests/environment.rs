@@ -4,6 +4,7 @@
 // Index loops here mirror the C_indx row/column layout being checked.
 #![allow(clippy::needless_range_loop)]
 
+use std::f64::consts::{PI, TAU};
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -23,8 +24,19 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 fn robot() -> Arc<DualArmRobot> {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/dual_arm.toml");
-    Arc::new(DualArmRobot::load(&path).expect("default robot loads"))
+    model("dual_arm.toml")
+}
+
+/// The same robot with iiwa-like limits: joint 7 has a limit to run into.
+fn iiwa_robot() -> Arc<DualArmRobot> {
+    model("dual_arm_iiwa.toml")
+}
+
+fn model(role_map: &str) -> Arc<DualArmRobot> {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../models")
+        .join(role_map);
+    Arc::new(DualArmRobot::load(&path).expect("shipped robot loads"))
 }
 
 fn final_curriculum() -> Curriculum {
@@ -223,9 +235,125 @@ fn a_fast_wrist_rotation_is_clamped_to_the_speed_limit() {
     assert_eq!(r.right.reward, -8.0);
 }
 
+/// The authors' clamp: joints 2, 4, 6 count three times, 0.33 rad per cycle.
+fn lab_clamp() -> EnvConfig {
+    EnvConfig {
+        max_joint_speed_rad_s: 41.25,
+        joint_speed_weights: [1.0, 3.0, 1.0, 3.0, 1.0, 3.0, 1.0],
+        ..EnvConfig::default()
+    }
+}
+
+#[test]
+fn the_weighted_clamp_shortens_the_whole_step_and_keeps_its_direction() {
+    let robot = robot();
+    let arm = &robot.right;
+    let start = middle(arm);
+    // Joint 1 by 0.1 rad and joint 2 by 0.2 rad: joint 2's weighted step 0.6 rad is 0.6 / 0.33
+    // times the limit, so both are shortened by that factor.
+    let mut target = start;
+    target[0] += 0.1;
+    target[1] += 0.2;
+    for (config, largest_weighted) in [(lab_clamp(), 0.33), (EnvConfig::default(), PI * 0.008)] {
+        let mut env = DualArmEnv::new(Arc::clone(&robot), &config, 3, 0.5).unwrap();
+        env.start_round(task(
+            &robot,
+            start,
+            middle(&robot.left),
+            start,
+            middle(&robot.left),
+        ));
+        let r = env
+            .step_joints(&[target, middle(&robot.left)], &final_curriculum())
+            .unwrap();
+        assert!(r.right.events.singularity, "{:?}", r.right.events);
+        let after = env.joints(ArmSide::Right);
+        let weight = config.joint_speed_weights[1];
+        // Joint 2 carries the largest weighted step; joint 1 keeps half of joint 2's step.
+        assert!((weight * (after[1] - start[1]) - largest_weighted).abs() < 1e-12);
+        assert!((2.0 * (after[0] - start[0]) - (after[1] - start[1])).abs() < 1e-12);
+        for k in 2..7 {
+            assert_eq!(after[k], start[k]);
+        }
+        assert_eq!(r.right.reward, -8.0);
+    }
+    // Under the lab clamp the same move at a third of the size passes unclamped.
+    let mut small = start;
+    small[0] += 0.1 / 3.0;
+    small[1] += 0.2 / 3.0;
+    let mut env = DualArmEnv::new(Arc::clone(&robot), &lab_clamp(), 3, 0.5).unwrap();
+    env.start_round(task(
+        &robot,
+        start,
+        middle(&robot.left),
+        start,
+        middle(&robot.left),
+    ));
+    let r = env
+        .step_joints(&[small, middle(&robot.left)], &final_curriculum())
+        .unwrap();
+    assert!(!r.right.events.any(), "{:?}", r.right.events);
+    assert_eq!(*env.joints(ArmSide::Right), small);
+}
+
+#[test]
+fn planners_move_at_the_papers_joint_speed_whichever_clamp() {
+    let step = PI * 0.008;
+    assert!((EnvConfig::default().planner_joint_step_rad() - step).abs() < 1e-15);
+    assert!((lab_clamp().planner_joint_step_rad() - step).abs() < 1e-15);
+    // A clamp tighter than π rad/s on its heaviest joint slows the planners to it.
+    let tight = EnvConfig {
+        max_joint_speed_rad_s: 3.0,
+        joint_speed_weights: [1.0, 2.0, 1.0, 1.0, 1.0, 1.0, 1.0],
+        ..EnvConfig::default()
+    };
+    assert!((tight.planner_joint_step_rad() - 1.5 * 0.008).abs() < 1e-15);
+}
+
+#[test]
+fn a_continuous_joint_turns_past_half_a_turn_without_a_joint_limit_event() {
+    let robot = robot();
+    let arm = &robot.right;
+    assert_eq!(
+        arm.limits().continuous,
+        [true, false, true, false, true, false, true]
+    );
+    let mut q = config_with_fast_joint7(arm, 0.03, 11);
+    q[6] = PI - 0.01;
+    let (a, turn) = rotate_about_joint7(arm, &q, 1.0);
+    assert!(turn > 0.01);
+    let mut env = DualArmEnv::new(Arc::clone(&robot), &EnvConfig::default(), 4, 0.5).unwrap();
+    env.start_round(task(
+        &robot,
+        q,
+        middle(&robot.left),
+        middle(arm),
+        middle(&robot.left),
+    ));
+    let r = env.step(&[a, ZERO], &final_curriculum()).unwrap();
+    assert!(
+        !r.right.events.joint_limit && !r.right.events.reach,
+        "{:?}",
+        r.right.events
+    );
+    let after = env.joints(ArmSide::Right)[6];
+    // The IK keeps the joint continuous (nearest 2π-equivalent), past π.
+    assert!(after > PI && after < PI + 0.1, "joint 7 at {after}");
+    // Its joint-limit index reads the angle modulo 2π: just above −1.
+    let spec = ObservationSpec::new(EnvConfig::default().observation);
+    let slot = spec
+        .slots
+        .iter()
+        .position(|s| s.name == "j_info.joint_limit_7")
+        .unwrap();
+    let index = f64::from(env.observation(ArmSide::Right)[slot]);
+    assert!((index - ((after - TAU) / PI)).abs() < 1e-6, "index {index}");
+    assert!(index > -1.0 && index < -0.97);
+}
+
 #[test]
 fn turning_joint_7_past_its_limit_raises_joint_limit_and_holds() {
-    let robot = robot();
+    let robot = iiwa_robot();
     let arm = &robot.right;
     let mut q = config_with_fast_joint7(arm, 0.03, 11);
     q[6] = arm.limits().upper_rad[6] - 0.01;
@@ -248,7 +376,7 @@ fn turning_joint_7_past_its_limit_raises_joint_limit_and_holds() {
 
 #[test]
 fn the_action_penalty_is_subtracted_in_event_and_free_cycles() {
-    let robot = robot();
+    let robot = iiwa_robot();
     let arm = &robot.right;
     let beta = 1.5;
     let config = |beta: f64| {
@@ -311,7 +439,7 @@ fn the_action_penalty_is_subtracted_in_event_and_free_cycles() {
 
 #[test]
 fn without_the_angle_term_the_reward_is_r_pos_plus_r_quat_minus_one() {
-    let robot = robot();
+    let robot = iiwa_robot();
     let mut far = middle(&robot.right);
     far[1] += 0.4;
     let start = task(
@@ -787,7 +915,7 @@ fn held_is_an_active_arm_that_did_not_move() {
     // Random actions on collision-prone tasks: the safety layer holds arms often. In kinematic
     // mode a held arm's joints are exactly the previous ones; an arm that did not move was held
     // (a step that is accepted moves it).
-    let robot = robot();
+    let robot = iiwa_robot();
     let config = EnvConfig {
         scenario: Scenario::CollisionProne,
         max_steps: 100,

@@ -2,6 +2,7 @@
 //! joint-linear never trips the joint-limit, reach or singularity checks; workspace-linear is
 //! caught crossing the other arm; RRT-Connect paths stay collision-free when replayed.
 
+use std::f64::consts::{PI, TAU};
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -9,9 +10,9 @@ use dual_arm_env::config::{ActionBase, EnvConfig, FallbackStep, Scenario};
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::DualArmEnv;
 use dual_arm_env::planners::{
-    EpisodeOptions, JointLinear, JointLinearTool, Planner, RrtConfig, RrtConnect, SPEED_MARGIN,
-    WorkspaceLinear, base_action, base_joint_step, guide_goal, joint_linear_action,
-    plan_rrt_connect, run_episode, sample_tasks, sync_step,
+    ArmAnglePath, Command, EpisodeOptions, JointLinear, JointLinearTool, Planner, RrtConfig,
+    RrtConnect, SPEED_MARGIN, WorkspaceLinear, base_action, base_joint_step, guide_goal,
+    joint_linear_action, plan_rrt_connect, run_episode, sample_tasks, sync_step,
 };
 use dual_arm_env::task::{ArmTask, Task, TaskSampler, fixed_tool_rotation, pair_in_collision};
 use dual_arm_env::{ArmModel, ArmSide, DualArmRobot};
@@ -231,7 +232,7 @@ fn workspace_linear_crossing_the_other_arm_is_a_self_collision() {
         &mut env,
         &task,
         0,
-        &mut WorkspaceLinear,
+        &mut WorkspaceLinear::default(),
         &curriculum(),
         EpisodeOptions::default(),
     )
@@ -350,7 +351,7 @@ fn rrt_connect_paths_are_collision_free_when_replayed() {
 #[test]
 fn planners_are_named_as_on_the_command_line() {
     assert_eq!(JointLinear::default().name(), "joint-linear");
-    assert_eq!(WorkspaceLinear.name(), "workspace-linear");
+    assert_eq!(WorkspaceLinear::default().name(), "workspace-linear");
     assert_eq!(RrtConnect::default().name(), "rrt-connect");
 }
 
@@ -724,4 +725,50 @@ fn fallback_replaces_held_steps(step: FallbackStep) {
          after self-collision; {free} free arm-cycles; {held_by_collision} held by a collision"
     );
     assert!(fell_back_limit >= 20 && fell_back_collision >= 5 && free >= 1000);
+}
+
+/// workspace-linear's arm angle: interpolated, an arm that reaches its target without a hold
+/// arrives at the target joints' φ; held, it keeps its start φ to the end.
+#[test]
+fn workspace_linear_interpolates_or_holds_the_arm_angle() {
+    let robot = robot();
+    let tasks = sample_tasks(&robot, &sampler(Scenario::Random), 0.3, 400, 5).unwrap();
+    let mut env = env(&robot);
+    let (mut arrived, mut checked) = (0, 0);
+    for (i, task) in tasks.iter().enumerate() {
+        for arm_angle in [ArmAnglePath::Interpolated, ArmAnglePath::Held] {
+            let mut planner = WorkspaceLinear { arm_angle };
+            env.start_round(*task);
+            let start_phi = [ArmSide::Right, ArmSide::Left].map(|s| env.arm_angle_rad(s));
+            let mut free = [true; 2];
+            loop {
+                let Command::Actions(actions) = planner.command(&env) else {
+                    unreachable!("workspace-linear commands tool actions")
+                };
+                let r = env.step(&actions, &curriculum()).unwrap();
+                for (k, side) in [ArmSide::Right, ArmSide::Left].into_iter().enumerate() {
+                    free[k] &= !r.arm(side).events.any();
+                    if !r.arm(side).terminated || !free[k] {
+                        continue;
+                    }
+                    let phi = env.arm_angle_rad(side);
+                    if arm_angle == ArmAnglePath::Held {
+                        assert!((phi - start_phi[k]).abs() < 1e-9, "task {i}: φ moved");
+                    } else {
+                        let target = robot.arm(side).arm_angle(env.target_joints(side));
+                        let left = (target - phi + PI).rem_euclid(TAU) - PI;
+                        checked += 1;
+                        arrived += usize::from(left.abs() < 0.05);
+                    }
+                }
+                if r.round_ended {
+                    break;
+                }
+            }
+        }
+    }
+    assert!(
+        checked > 40 && arrived * 10 >= checked * 9,
+        "{arrived} of {checked}"
+    );
 }

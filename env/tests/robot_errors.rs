@@ -107,20 +107,20 @@ fn malformed_urdfs_name_the_element() {
         "prismatic",
         &map,
         &urdf_with(
-            "name=\"right_j3\" type=\"revolute\"",
-            "name=\"right_j3\" type=\"prismatic\"",
+            "name=\"right_j2\" type=\"revolute\"",
+            "name=\"right_j2\" type=\"prismatic\"",
         ),
     );
     assert!(
-        matches!(e, RobotError::NotRevolute { .. }) && m.contains("right_j3"),
+        matches!(e, RobotError::NotRevolute { .. }) && m.contains("right_j2"),
         "{m}"
     );
 
     let limit =
-        "<limit lower=\"-2.9670597284\" upper=\"2.9670597284\" effort=\"110\" velocity=\"2.44\"/>";
+        "<limit lower=\"-2.2689280276\" upper=\"2.2689280276\" effort=\"40\" velocity=\"3.14\"/>";
     let (e, m) = load_err("limit", &map, &urdf_with(limit, ""));
     assert!(
-        matches!(e, RobotError::MissingLimit { .. }) && m.contains("right_j5"),
+        matches!(e, RobotError::MissingLimit { .. }) && m.contains("right_j6"),
         "{m}"
     );
 

@@ -200,6 +200,7 @@ pub fn export_policies(
             quat_scale: c.action_quat_scale,
             arm_angle_scale: c.action_arm_angle_scale,
             max_joint_speed_rad_s: c.max_joint_speed_rad_s,
+            joint_speed_weights: c.joint_speed_weights,
         },
         cycle_s: c.cycle_s,
         tolerances: Tolerances {

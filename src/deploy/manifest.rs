@@ -98,6 +98,14 @@ pub struct ActionSection {
     pub arm_angle_scale: f64,
     /// The singularity clamp's joint speed limit (rad/s).
     pub max_joint_speed_rad_s: f64,
+    /// The clamp's per-joint weights: w_k·|Δθ_k| ≤ max_joint_speed_rad_s · cycle_s (bundles
+    /// written before the weights existed: all 1).
+    #[serde(default = "unit_weights")]
+    pub joint_speed_weights: [f64; 7],
+}
+
+fn unit_weights() -> [f64; 7] {
+    [1.0; 7]
 }
 
 /// `tolerances`: when an arm counts as at its target.

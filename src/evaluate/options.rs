@@ -13,8 +13,10 @@ pub enum PlannerKind {
     Sac,
     /// Joint-space interpolation, speed-limited.
     JointLinear,
-    /// Straight line + slerp in the workspace, arm angle held, IK each cycle.
+    /// Straight line + slerp in the workspace, arm angle interpolated, IK each cycle.
     WorkspaceLinear,
+    /// The same with the arm angle held at its start value.
+    WorkspaceLinearHeld,
     /// RRT-Connect in the 14-D joint space, replayed at the joint speed limit.
     RrtConnect,
     /// Joint-linear written as tool actions through the IK: the residual policies' base alone.
@@ -27,11 +29,12 @@ pub enum PlannerKind {
 
 impl PlannerKind {
     /// Every planner, in table order.
-    pub const ALL: [PlannerKind; 6] = [
+    pub const ALL: [PlannerKind; 7] = [
         PlannerKind::JointLinear,
         PlannerKind::JointLinearTool,
         PlannerKind::WorkspaceLinear,
         PlannerKind::RrtConnect,
+        PlannerKind::WorkspaceLinearHeld,
         PlannerKind::SacBase,
         PlannerKind::Sac,
     ];
@@ -42,6 +45,7 @@ impl PlannerKind {
             PlannerKind::Sac => "sac",
             PlannerKind::JointLinear => "joint-linear",
             PlannerKind::WorkspaceLinear => "workspace-linear",
+            PlannerKind::WorkspaceLinearHeld => "workspace-linear-held",
             PlannerKind::RrtConnect => "rrt-connect",
             PlannerKind::JointLinearTool => "joint-linear-tool",
             PlannerKind::SacBase => "sac-base",
@@ -54,6 +58,9 @@ impl PlannerKind {
             PlannerKind::Sac => "Proposed (SAC), sac",
             PlannerKind::JointLinear => "Trajectory planning in joint space, joint-linear",
             PlannerKind::WorkspaceLinear => "Trajectory planning in workspace, workspace-linear",
+            PlannerKind::WorkspaceLinearHeld => {
+                "Trajectory planning in workspace (φ held), workspace-linear-held"
+            }
             PlannerKind::RrtConnect => "RRT-Connect (offline), rrt-connect",
             PlannerKind::JointLinearTool => {
                 "Joint space as tool actions (residual base), joint-linear-tool"

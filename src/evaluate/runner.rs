@@ -10,8 +10,8 @@ use dual_arm_env::config::{ActionBase, EnvConfig, Scenario};
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::DualArmEnv;
 use dual_arm_env::planners::{
-    Command, EpisodeOptions, EpisodeRecord, JointLinear, JointLinearTool, Planner, RrtConfig,
-    RrtConnect, WorkspaceLinear, run_episode, sample_tasks,
+    ArmAnglePath, Command, EpisodeOptions, EpisodeRecord, JointLinear, JointLinearTool, Planner,
+    RrtConfig, RrtConnect, WorkspaceLinear, run_episode, sample_tasks,
 };
 use dual_arm_env::task::{Task, TaskSampler};
 use dual_arm_env::vec_env::env_seed;
@@ -112,7 +112,10 @@ pub fn evaluate_scenario(
                 let mut env = DualArmEnv::new(Arc::clone(robot), &env_cfg, 0, 1.0)?;
                 let mut planner: Box<dyn Planner> = match kind {
                     PlannerKind::JointLinear => Box::new(JointLinear::default()),
-                    PlannerKind::WorkspaceLinear => Box::new(WorkspaceLinear),
+                    PlannerKind::WorkspaceLinear => Box::new(WorkspaceLinear::default()),
+                    PlannerKind::WorkspaceLinearHeld => Box::new(WorkspaceLinear {
+                        arm_angle: ArmAnglePath::Held,
+                    }),
                     PlannerKind::JointLinearTool => Box::new(JointLinearTool),
                     PlannerKind::RrtConnect => Box::new(RrtConnect::new(RrtConfig {
                         seed,

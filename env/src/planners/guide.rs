@@ -96,7 +96,7 @@ fn joint_step(env: &DualArmEnv, side: ArmSide, goal: &[f64; 7]) -> ([f32; 8], [f
     let c = env.config();
     let arm = env.robot().arm(side);
     let current = env.joints(side);
-    let next = sync_step(current, goal, SPEED_MARGIN * c.max_joint_step_rad());
+    let next = sync_step(current, goal, SPEED_MARGIN * c.planner_joint_step_rad());
     let now = env.arm_fk(side);
     let then = arm.fk(&next);
     let dp = then.tool.translation.vector - now.tool.translation.vector;

@@ -19,4 +19,4 @@ pub use joint_linear::{JointLinear, SPEED_MARGIN};
 pub use planner::{Command, Planner, sync_step};
 pub use rrt_connect::{RrtConfig, RrtConnect, RrtPath, plan_rrt_connect};
 pub use task_list::{sample_tasks, scenario_seed};
-pub use workspace_linear::WorkspaceLinear;
+pub use workspace_linear::{ArmAnglePath, WorkspaceLinear};

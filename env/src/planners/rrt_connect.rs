@@ -335,7 +335,7 @@ impl Planner for RrtConnect {
     }
 
     fn command(&mut self, env: &DualArmEnv) -> Command {
-        let max_step = SPEED_MARGIN * env.config().max_joint_step_rad();
+        let max_step = SPEED_MARGIN * env.config().planner_joint_step_rad();
         let current = join(env.joints(ArmSide::Right), env.joints(ArmSide::Left));
         let Some(path) = &self.path else {
             let (r, l) = split(&current);

@@ -1,6 +1,9 @@
 //! `workspace-linear`: the paper's "trajectory planning method in workspace" — each tool moves on
 //! the straight line to its target position while its orientation slerps to the target one, at
-//! the action-speed limit, the arm angle held; the env's IK runs every cycle.
+//! the action-speed limit; the env's IK runs every cycle. The arm angle is interpolated to the
+//! target joints' (the calibrated default) or held at its start value (`workspace-linear-held`).
+
+use std::f64::consts::{PI, TAU};
 
 use nalgebra::Vector3;
 
@@ -9,9 +12,24 @@ use crate::env::DualArmEnv;
 use crate::robot::ArmSide;
 use crate::task::Task;
 
+/// What the arm angle φ does on the way.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ArmAnglePath {
+    /// φ moves from its start value to the target joints' φ in step with the line and the
+    /// slerp (default): the path ends at the task's target joints. Measured closer to the
+    /// paper's workspace rows than `Held` (README, calibration).
+    #[default]
+    Interpolated,
+    /// φ keeps its start value (SPEC §8's literal reading).
+    Held,
+}
+
 /// Straight line + slerp in the workspace, as tool actions.
 #[derive(Clone, Debug, Default)]
-pub struct WorkspaceLinear;
+pub struct WorkspaceLinear {
+    /// What φ does on the way (default: interpolated).
+    pub arm_angle: ArmAnglePath,
+}
 
 /// `q` moved a fraction `t` of the way to `target` on the short arc (both unit, [w, x, y, z]).
 fn slerp(q: &[f64; 4], target: &[f64; 4], t: f64) -> [f64; 4] {
@@ -35,9 +53,9 @@ fn slerp(q: &[f64; 4], target: &[f64; 4], t: f64) -> [f64; 4] {
 }
 
 impl WorkspaceLinear {
-    /// One arm's action: the next point of the line and the slerp, as many cycles left as the
-    /// slower of the two needs at full speed.
-    fn arm_action(env: &DualArmEnv, side: ArmSide) -> [f32; 8] {
+    /// One arm's action: the next point of the line and the slerp (and of φ), as many cycles
+    /// left as the slower of the line and the slerp needs at full speed.
+    fn arm_action(env: &DualArmEnv, side: ArmSide, arm_angle: ArmAnglePath) -> [f32; 8] {
         let c = env.config();
         let position = env.arm_fk(side).tool.translation.vector;
         let target = env.target_tool(side);
@@ -63,14 +81,21 @@ impl WorkspaceLinear {
         for k in 0..4 {
             a[3 + k] = ((q_next[k] - q[k]) / c.action_quat_scale) as f32;
         }
-        // a[7] = 0: the arm angle is held.
+        if arm_angle == ArmAnglePath::Interpolated {
+            let target = env.robot().arm(side).arm_angle(env.target_joints(side));
+            let left = (target - env.arm_angle_rad(side) + PI).rem_euclid(TAU) - PI;
+            a[7] = (left / cycles_left / (PI * c.action_arm_angle_scale)) as f32;
+        }
         a.map(|v| v.clamp(-1.0, 1.0))
     }
 }
 
 impl Planner for WorkspaceLinear {
     fn name(&self) -> &str {
-        "workspace-linear"
+        match self.arm_angle {
+            ArmAnglePath::Interpolated => "workspace-linear",
+            ArmAnglePath::Held => "workspace-linear-held",
+        }
     }
 
     fn plan(&mut self, _env: &DualArmEnv, _task: &Task) -> bool {
@@ -80,8 +105,8 @@ impl Planner for WorkspaceLinear {
     fn command(&mut self, env: &DualArmEnv) -> Command {
         // Re-aimed from the current pose each cycle: after a hold the tool stays on its line.
         Command::Actions([
-            Self::arm_action(env, ArmSide::Right),
-            Self::arm_action(env, ArmSide::Left),
+            Self::arm_action(env, ArmSide::Right, self.arm_angle),
+            Self::arm_action(env, ArmSide::Left, self.arm_angle),
         ])
     }
 }

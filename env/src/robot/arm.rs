@@ -1,5 +1,6 @@
 //! `ArmModel`: one 7-DOF SRS arm, everything precomputed at load for FK and analytic IK.
 
+use std::f64::consts::{PI, TAU};
 use std::fmt;
 
 use nalgebra::{Isometry3, Point3, Unit, UnitQuaternion, Vector3};
@@ -63,22 +64,37 @@ impl LinkRole {
     }
 }
 
-/// Joint position limits from the URDF (rad), in the role map's joint order.
+/// Joint position limits from the URDF (rad), in the role map's joint order. A `continuous`
+/// joint (URDF `type="continuous"`) turns without end: it has no limit to leave, its angle is
+/// read modulo 2π, and its range for sampling and normalisation is [−π, π].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointLimits {
     pub lower_rad: [f64; 7],
     pub upper_rad: [f64; 7],
+    /// Which joints are continuous (default: none).
+    pub continuous: [bool; 7],
 }
 
 impl JointLimits {
-    /// Whether every joint is within its limits (bounds included).
+    /// Whether every joint is within its limits (bounds included; continuous joints always are).
     pub fn contains(&self, q: &[f64; 7]) -> bool {
-        (0..7).all(|i| q[i] >= self.lower_rad[i] && q[i] <= self.upper_rad[i])
+        (0..7)
+            .all(|i| self.continuous[i] || (q[i] >= self.lower_rad[i] && q[i] <= self.upper_rad[i]))
     }
 
     /// The middle of each joint's range (rad).
     pub fn middle_rad(&self) -> [f64; 7] {
         std::array::from_fn(|i| 0.5 * (self.lower_rad[i] + self.upper_rad[i]))
+    }
+
+    /// Joint `i`'s angle as its range reads it: a continuous joint's wrapped into [−π, π), any
+    /// other's as it is.
+    pub fn in_range_rad(&self, i: usize, angle_rad: f64) -> f64 {
+        if self.continuous[i] {
+            (angle_rad + PI).rem_euclid(TAU) - PI
+        } else {
+            angle_rad
+        }
     }
 }
 

@@ -57,7 +57,7 @@ pub enum RobotError {
     },
     /// An arm joint is not a revolute joint.
     #[error(
-        "{path}: joint `{joint}` ({side} arm joint {index}) is {found}; arm joints must be revolute"
+        "{path}: joint `{joint}` ({side} arm joint {index}) is {found}; arm joints must be revolute or continuous"
     )]
     NotRevolute {
         path: PathBuf,

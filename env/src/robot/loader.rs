@@ -194,11 +194,12 @@ impl UrdfTree {
             message,
         };
 
-        // Joints: present, revolute, limited, with an axis.
+        // Joints: present, revolute (limited) or continuous, with an axis.
         let mut joint_ids = [0usize; 7];
         let mut limits = JointLimits {
             lower_rad: [0.0; 7],
             upper_rad: [0.0; 7],
+            continuous: [false; 7],
         };
         let mut local_axes = [Vector3::z_axis(); 7];
         for (k, name) in roles.joints.iter().enumerate() {
@@ -211,16 +212,26 @@ impl UrdfTree {
                     referenced_by: format!("arms.{side}.joints[{k}]"),
                 })?;
             let joint = &self.robot.joints[j];
-            if !matches!(joint.joint_type, JointType::Revolute) {
-                return Err(RobotError::NotRevolute {
-                    path: path.clone(),
-                    joint: name.clone(),
-                    side,
-                    index: k + 1,
-                    found: format!("{:?}", joint.joint_type).to_lowercase(),
-                });
-            }
-            let (lower, upper) = (joint.limit.lower, joint.limit.upper);
+            let continuous = match joint.joint_type {
+                JointType::Revolute => false,
+                JointType::Continuous => true,
+                _ => {
+                    return Err(RobotError::NotRevolute {
+                        path: path.clone(),
+                        joint: name.clone(),
+                        side,
+                        index: k + 1,
+                        found: format!("{:?}", joint.joint_type).to_lowercase(),
+                    });
+                }
+            };
+            // A continuous joint's range is one turn, for sampling and normalisation.
+            let (lower, upper) = if continuous {
+                (-std::f64::consts::PI, std::f64::consts::PI)
+            } else {
+                (joint.limit.lower, joint.limit.upper)
+            };
+            limits.continuous[k] = continuous;
             if !(lower.is_finite() && upper.is_finite() && lower < upper) {
                 return Err(RobotError::MissingLimit {
                     path: path.clone(),
