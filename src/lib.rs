@@ -5,6 +5,7 @@ mod atomic_dir;
 pub mod deploy;
 pub mod evaluate;
 mod random_action;
+pub mod robot_files;
 pub mod sac;
 pub mod train;
 pub mod utc;

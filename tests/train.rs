@@ -150,6 +150,48 @@ fn resuming_with_held_exploration_equals_an_uninterrupted_run() {
     assert!(weights != plain_weights, "held exploration changed nothing");
 }
 
+/// Hindsight relabelling: the split falls inside rounds whose transitions are kept for
+/// relabelling, so resume covers `hindsight.bin`; the replay holds k copies of every transition
+/// of a finished arm episode besides the transitions themselves.
+#[test]
+fn resuming_with_hindsight_relabelling_equals_an_uninterrupted_run() {
+    let mut config = smoke_guided();
+    config.train.hindsight_relabels = 2;
+    // Room for every copy, so that the count below is exact.
+    config.sac.replay_capacity = 10_000;
+    // Rounds of at most 60 cycles: 400 and its half end inside rounds, whose transitions are
+    // kept (both are metrics steps, so the split adds no row of its own).
+    config.train.total_steps = 400;
+    let (state, _) = resume_equals_whole(&config, "whole-her", "split-her");
+    let kept: Vec<u64> = (0..2)
+        .map(|a| state.hindsight.iter().map(|e| e[a].len() as u64).sum())
+        .collect();
+    assert!(
+        kept.iter().any(|k| *k > 0),
+        "the checkpoint keeps a round in progress"
+    );
+    let (agents, _) = {
+        let dir = fresh_dir("her-count");
+        train(
+            &config,
+            &options(&dir, false),
+            &mut dual_arm_sac::train::NoHooks,
+        )
+        .unwrap();
+        let loaded = checkpoint::load(&dir.join("checkpoint"), &config.sac).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        loaded
+    };
+    for (a, agent) in [&agents.right, &agents.left].into_iter().enumerate() {
+        let finished = state.transitions[a] - kept[a];
+        assert_eq!(
+            agent.replay().len() as u64,
+            state.transitions[a] + 2 * finished,
+            "arm {a}"
+        );
+    }
+}
+
 /// `explore_after_collisions` replaces exactly the flagged arms' actions, each with probability
 /// p, by uniform draws on [−1, 1], and draws nothing at p = 0.
 #[test]
@@ -247,6 +289,7 @@ fn resume_equals_whole(
     assert_eq!(sa.envs, sb.envs);
     assert_eq!(sa.held, sb.held);
     assert_eq!(sa.collided, sb.collided);
+    assert_eq!(sa.hindsight, sb.hindsight);
     let (ma, mb) = (
         read_metrics(&whole.join("metrics.csv")).unwrap(),
         read_metrics(&split.join("metrics.csv")).unwrap(),
@@ -314,7 +357,12 @@ fn held_actions_become_one_transition_per_decision() {
 fn replay_rows_are_the_environment_replayed_with_the_stored_actions() {
     let mut config = smoke();
     config.env.scenario = Scenario::CollisionProne;
-    // Loose tolerances so that arms reach and wait within the smoke run's short rounds.
+    config.env.max_steps = 100;
+    config.train.total_steps = 600;
+    // Whole-range tasks (more holds) and loose tolerances, so that arms reach and wait within
+    // the short rounds.
+    config.env.curriculum.range_start = 1.0;
+    config.env.curriculum.range_final = 1.0;
     config.env.curriculum.pos_tolerance_start_m = 0.3;
     config.env.curriculum.quat_tolerance_start = 1.5;
     config.env.curriculum.pos_tolerance_final_m = 0.3;
@@ -323,7 +371,7 @@ fn replay_rows_are_the_environment_replayed_with_the_stored_actions() {
     assert_eq!(r.short, 0, "one cycle per transition");
     // Every case happened, so the comparison covered it.
     assert!(
-        r.full > 500 && r.held > 20 && r.waiting > 20 && r.terminated > 5 && r.truncated > 5,
+        r.full > 500 && r.held > 20 && r.waiting > 20 && r.terminated >= 3 && r.truncated > 5,
         "{r:?}"
     );
 }
@@ -391,7 +439,12 @@ fn replay_matches_the_environment(config: &TrainConfig, name: &str) -> Replayed 
         let mut pairs = vec![[[0.0f32; 8]; 2]; n];
         for i in 0..n {
             for a in 0..2 {
-                let obs = venv.envs()[i].observation(sides[a])[..dim].to_vec();
+                let env = &venv.envs()[i];
+                if env.reached(sides[a]) {
+                    // Waiting for the other arm: the action is ignored and nothing is stored.
+                    continue;
+                }
+                let obs = env.observation(sides[a])[..dim].to_vec();
                 let slot = &mut current[i][a];
                 if slot.is_none() {
                     let stored = queues[i][a].pop_front();

@@ -56,6 +56,21 @@ pub enum FallbackStep {
     Joint,
 }
 
+/// What the safety layer does with a step whose IK solution leaves a joint's limits
+/// (`env.joint_limit`); either way the cycle is a joint-limit event (−8).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum JointLimitResponse {
+    /// The arm keeps its joints (SPEC §5's reading).
+    #[default]
+    Hold,
+    /// Each joint outside its limits is set to the limit, the others move as the IK says, as a
+    /// position controller saturates its commands: the arm slides along the limit instead of
+    /// stopping. A held state does not change, so a deterministic policy held once stays held;
+    /// measured closer to the paper's baseline rows too (README, calibration).
+    Clamp,
+}
+
 /// Which task sampler starts each round.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -269,6 +284,8 @@ pub struct EnvConfig {
     /// down (its direction kept) until none does (default: [1; 7], the paper's text). The authors'
     /// code weights joints 2, 4 and 6 ×3 and allows 0.33 rad per cycle (41.25 rad/s).
     pub joint_speed_weights: [f64; 7],
+    /// What a step that leaves a joint's limits does: `hold` or `clamp` (default: hold).
+    pub joint_limit: JointLimitResponse,
     /// Cycles after which a round is truncated for both arms (default: 1000).
     pub max_steps: usize,
     /// Half width of the collision-prone zone |y| ≤ w (default: 0.20 m).
@@ -335,6 +352,7 @@ impl Default for EnvConfig {
             action_arm_angle_scale: 1.0 / 100.0,
             max_joint_speed_rad_s: std::f64::consts::PI,
             joint_speed_weights: [1.0; 7],
+            joint_limit: JointLimitResponse::Hold,
             max_steps: 1000,
             collision_prone_half_width_m: 0.20,
             scenario: Scenario::Random,

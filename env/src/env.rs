@@ -17,8 +17,9 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::collision::{CollisionHits, PairDistances, collision_indices};
-use crate::config::{ActionBase, EnvConfig, FallbackStep, Scenario, SimMode};
+use crate::config::{ActionBase, EnvConfig, FallbackStep, JointLimitResponse, Scenario, SimMode};
 use crate::curriculum::Curriculum;
+use crate::hindsight::{HindsightGoal, ToolPose};
 use crate::kinematics::ArmFk;
 use crate::observation::{FULL_OBS_DIM, ObsInput, ObservationSpec};
 use crate::planners::{BaseStep, base_step, guide_goal};
@@ -92,6 +93,10 @@ pub struct ArmStep {
     pub quat_error: f64,
     /// The 15 collision indices after the cycle.
     pub collision_indices: [f64; 15],
+    /// The tool pose after the cycle, as observed (hindsight relabelling).
+    pub tool: ToolPose,
+    /// The arm's joints after the cycle (rad).
+    pub joints_rad: [f64; 7],
 }
 
 /// What one cycle gave both arms.
@@ -480,6 +485,30 @@ impl DualArmEnv {
         &self.arms[index(side)].target_joints_phi0
     }
 
+    /// The tool pose of one arm as observed (position, quaternion with the observation's sign).
+    pub fn tool_pose(&self, side: ArmSide) -> ToolPose {
+        let s = &self.arms[index(side)];
+        let p = s.fk.tool.translation.vector;
+        ToolPose {
+            position_m: [p.x, p.y, p.z],
+            quat: s.quat,
+        }
+    }
+
+    /// The round's own target of one arm as a hindsight goal: relabelling a transition with it
+    /// gives the transition back.
+    pub fn goal(&self, side: ArmSide) -> HindsightGoal {
+        let s = &self.arms[index(side)];
+        let p = s.target_tool.translation.vector;
+        HindsightGoal {
+            pose: ToolPose {
+                position_m: [p.x, p.y, p.z],
+                quat: s.target_quat,
+            },
+            target_joints_phi0: s.target_joints_phi0,
+        }
+    }
+
     /// Current arm angle φ of one arm (rad), as the next action adds to it.
     pub fn arm_angle_rad(&self, side: ArmSide) -> f64 {
         self.arms[index(side)].arm_angle_rad
@@ -696,8 +725,9 @@ impl DualArmEnv {
         self.check_joints(side, solution)
     }
 
-    /// The safety layer on one arm's proposed joints: reach (R_lim > 1), joint limit, then the
-    /// singularity clamp. Shared by tool actions (after IK) and direct joint targets.
+    /// The safety layer on one arm's proposed joints: reach (R_lim > 1), joint limit (hold or
+    /// clamp, `env.joint_limit`), then the singularity clamp. Shared by tool actions (after IK)
+    /// and direct joint targets.
     fn check_joints(&self, side: ArmSide, solution: [f64; 7]) -> Proposal {
         let arm = self.arm_model(side);
         let state = &self.arms[index(side)];
@@ -714,11 +744,19 @@ impl DualArmEnv {
                 ..Events::default()
             });
         }
+        let mut solution = solution;
+        let mut events = Events::default();
         if !arm.within_limits(&solution) {
-            return hold(Events {
-                joint_limit: true,
-                ..Events::default()
-            });
+            events.joint_limit = true;
+            match c.joint_limit {
+                JointLimitResponse::Hold => return hold(events),
+                JointLimitResponse::Clamp => {
+                    let l = arm.limits();
+                    for k in (0..7).filter(|&k| !l.continuous[k]) {
+                        solution[k] = solution[k].clamp(l.lower_rad[k], l.upper_rad[k]);
+                    }
+                }
+            }
         }
         // The largest weighted step against the limit; above it the whole step is shortened,
         // keeping its direction in joint space (as the authors' controller does).
@@ -727,7 +765,6 @@ impl DualArmEnv {
             .fold(0.0, f64::max)
             / c.max_joint_step_rad();
         let mut joints = solution;
-        let mut events = Events::default();
         if ratio > 1.0 {
             for (j, cur) in joints.iter_mut().zip(state.joints.iter()) {
                 *j = cur + (*j - cur) / ratio;
@@ -934,6 +971,8 @@ impl DualArmEnv {
             pos_error_m: self.arms[i].pos_error_m(),
             quat_error: self.arms[i].quat_error(),
             collision_indices: c_idx[i],
+            tool: self.tool_pose(SIDES[i]),
+            joints_rad: self.arms[i].joints,
         };
         Ok(StepResult {
             right: arm_step(0),

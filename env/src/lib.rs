@@ -8,6 +8,7 @@ pub mod collision;
 pub mod config;
 pub mod curriculum;
 pub mod env;
+pub mod hindsight;
 pub mod ik;
 pub mod kinematics;
 pub mod observation;

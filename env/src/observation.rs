@@ -79,6 +79,73 @@ pub struct ObsInput<'a> {
     pub target_joints_rad: &'a [f64; 7],
 }
 
+impl<'a> ObsInput<'a> {
+    /// The part of the input the goal-dependent slots are computed from.
+    pub fn goal(&self) -> GoalInput<'a> {
+        GoalInput {
+            shoulder: self.shoulder,
+            box_half_size_m: self.box_half_size_m,
+            tool_position: self.tool_position,
+            tool_quat: self.tool_quat,
+            target_position: self.target_position,
+            target_quat: self.target_quat,
+            target_joints_rad: self.target_joints_rad,
+            limits: self.limits,
+        }
+    }
+}
+
+/// What the goal-dependent slots (T_vec, quat_rev, θ_tar) are computed from: the arm's tool pose
+/// and a target, as [`ObservationSpec::write_goal`] rewrites them for another target (hindsight
+/// goals).
+#[derive(Clone, Copy, Debug)]
+pub struct GoalInput<'a> {
+    /// The arm's shoulder point (centre of the normalisation box).
+    pub shoulder: Point3<f64>,
+    /// Half size of the normalisation box (m).
+    pub box_half_size_m: f64,
+    /// Tool position.
+    pub tool_position: Point3<f64>,
+    /// Tool quaternion [w, x, y, z], as observed.
+    pub tool_quat: [f64; 4],
+    /// Target tool position.
+    pub target_position: Point3<f64>,
+    /// Target tool quaternion [w, x, y, z].
+    pub target_quat: [f64; 4],
+    /// IK joints at the target with φ = 0.
+    pub target_joints_rad: &'a [f64; 7],
+    /// Joint limits (continuous joints are read modulo 2π).
+    pub limits: &'a JointLimits,
+}
+
+/// T_vec without quat_rev: pos_vec (3) and quat_vec (4).
+fn t_vec_values(g: &GoalInput) -> [f64; 7] {
+    let v = (g.tool_position - g.target_position) * (1.0 / g.box_half_size_m);
+    let (q1, _) = slerp_first_steps(&g.tool_quat, &g.target_quat);
+    [
+        v.x,
+        v.y,
+        v.z,
+        QUAT_STEP_SCALE * (q1[0] - g.tool_quat[0]),
+        QUAT_STEP_SCALE * (q1[1] - g.tool_quat[1]),
+        QUAT_STEP_SCALE * (q1[2] - g.tool_quat[2]),
+        QUAT_STEP_SCALE * (q1[3] - g.tool_quat[3]),
+    ]
+}
+
+/// quat_rev (4).
+fn quat_rev_values(g: &GoalInput) -> [f64; 4] {
+    let (_, q_rev) = slerp_first_steps(&g.tool_quat, &g.target_quat);
+    std::array::from_fn(|i| QUAT_STEP_SCALE * (q_rev[i] - g.tool_quat[i]))
+}
+
+/// θ_tar (7), clamped.
+fn theta_tar_values(g: &GoalInput) -> [f64; 7] {
+    std::array::from_fn(|i| {
+        index_of(g.limits, i, g.target_joints_rad[i]).clamp(-THETA_TAR_BOUND, THETA_TAR_BOUND)
+    })
+}
+
 /// Eq. 17 with θ_mu = 1: 2(θ − θmin)/|θmax − θmin| − 1, in [−1, 1] inside the limits.
 pub fn joint_limit_index(theta: f64, lower: f64, upper: f64) -> f64 {
     2.0 * (theta - lower) / (upper - lower).abs() - 1.0
@@ -260,20 +327,12 @@ impl ObservationSpec {
             input.tool_quat.iter().for_each(|&c| push(c));
             push(input.arm_angle_rad / std::f64::consts::PI);
         }
-        let quat_steps = || slerp_first_steps(&input.tool_quat, &input.target_quat);
+        let goal = input.goal();
         if g.t_vec {
-            let v = (input.tool_position - input.target_position) * scale;
-            v.iter().for_each(|&c| push(c));
-            let (q1, _) = quat_steps();
-            for (a, b) in q1.iter().zip(&input.tool_quat) {
-                push(QUAT_STEP_SCALE * (a - b));
-            }
+            t_vec_values(&goal).into_iter().for_each(&mut push);
         }
         if g.quat_rev {
-            let (_, q_rev) = quat_steps();
-            for (a, b) in q_rev.iter().zip(&input.tool_quat) {
-                push(QUAT_STEP_SCALE * (a - b));
-            }
+            quat_rev_values(&goal).into_iter().for_each(&mut push);
         }
         if g.c_indx {
             input.collision_indices.iter().for_each(|&c| push(c));
@@ -289,12 +348,35 @@ impl ObservationSpec {
             push((input.wrist - input.shoulder).norm() / input.reach_limit_m);
         }
         if g.theta_tar {
-            for i in 0..7 {
-                let v = index_of(input.limits, i, input.target_joints_rad[i]);
-                push(v.clamp(-THETA_TAR_BOUND, THETA_TAR_BOUND));
-            }
+            theta_tar_values(&goal).into_iter().for_each(&mut push);
         }
         debug_assert_eq!(k, self.dim());
+    }
+
+    /// Rewrites only the goal-dependent slots (T_vec, quat_rev, θ_tar) of an observation
+    /// `out[..self.dim()]` written by [`Self::write`], for the target in `goal`: with the target
+    /// the observation was written for, `out` is unchanged. Allocates nothing.
+    pub fn write_goal(&self, goal: &GoalInput, out: &mut [f32]) {
+        let g = &self.groups;
+        let mut k = if g.s_curr { 8 } else { 0 };
+        if g.t_vec {
+            for v in t_vec_values(goal) {
+                out[k] = v as f32;
+                k += 1;
+            }
+        }
+        if g.quat_rev {
+            for v in quat_rev_values(goal) {
+                out[k] = v as f32;
+                k += 1;
+            }
+        }
+        if g.theta_tar {
+            let start = self.dim() - 7;
+            for (slot, v) in out[start..start + 7].iter_mut().zip(theta_tar_values(goal)) {
+                *slot = v as f32;
+            }
+        }
     }
 }
 

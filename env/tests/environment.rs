@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use dual_arm_env::collision::{PairDistances, segment_distance_m};
-use dual_arm_env::config::{EnvConfig, Parallelism, Scenario, SimMode};
+use dual_arm_env::config::{EnvConfig, JointLimitResponse, Parallelism, Scenario, SimMode};
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::{DualArmEnv, StepResult};
 use dual_arm_env::observation::ObservationSpec;
@@ -372,6 +372,57 @@ fn turning_joint_7_past_its_limit_raises_joint_limit_and_holds() {
     assert!(!r.right.events.reach);
     assert_eq!(*env.joints(ArmSide::Right), q);
     assert_eq!(r.right.reward, -8.0);
+}
+
+#[test]
+fn with_clamping_a_joint_past_its_limit_stops_at_the_limit_and_the_arm_moves_on() {
+    let robot = iiwa_robot();
+    let arm = &robot.right;
+    let mut q = config_with_fast_joint7(arm, 0.03, 11);
+    q[6] = arm.limits().upper_rad[6] - 0.01;
+    let (a, _) = rotate_about_joint7(arm, &q, 1.0);
+    // The same rotation plus a small tool move: joint 7 would leave its limit, the rest is free.
+    let mut a = a;
+    a[0] = 0.3;
+    let config = EnvConfig {
+        joint_limit: JointLimitResponse::Clamp,
+        ..EnvConfig::default()
+    };
+    let mut env = DualArmEnv::new(Arc::clone(&robot), &config, 4, 0.5).unwrap();
+    env.start_round(task(
+        &robot,
+        q,
+        middle(&robot.left),
+        middle(arm),
+        middle(&robot.left),
+    ));
+    let r = env.step(&[a, ZERO], &final_curriculum()).unwrap();
+    assert!(
+        r.right.events.joint_limit && !r.right.held,
+        "{:?}",
+        r.right.events
+    );
+    let after = *env.joints(ArmSide::Right);
+    assert_eq!(
+        after[6],
+        arm.limits().upper_rad[6],
+        "joint 7 stops at its limit"
+    );
+    assert!(arm.within_limits(&after));
+    assert!((0..6).any(|k| after[k] != q[k]), "the other joints moved");
+    assert_eq!(r.right.reward, -8.0);
+    // Held instead, the arm keeps its joints.
+    let mut held = DualArmEnv::new(Arc::clone(&robot), &EnvConfig::default(), 4, 0.5).unwrap();
+    held.start_round(task(
+        &robot,
+        q,
+        middle(&robot.left),
+        middle(arm),
+        middle(&robot.left),
+    ));
+    let r = held.step(&[a, ZERO], &final_curriculum()).unwrap();
+    assert!(r.right.events.joint_limit && r.right.held);
+    assert_eq!(*held.joints(ArmSide::Right), q);
 }
 
 #[test]

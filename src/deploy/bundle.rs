@@ -28,10 +28,9 @@ use crate::evaluate::EvalError;
 use crate::sac::{LayerWeights, PolicyInference, PolicyNetwork};
 use crate::train::TrainConfig;
 
-/// The URDF copy's name in a bundle.
-pub const URDF_FILE: &str = "robot.urdf";
-/// The role map copy's name in a bundle.
-pub const ROLE_MAP_FILE: &str = "role_map.toml";
+use crate::robot_files::robot_files;
+/// The URDF and role map copies' names in a bundle.
+pub use crate::robot_files::{ROLE_MAP_FILE, URDF_FILE};
 /// The training config copy's name in a bundle.
 pub const CONFIG_FILE: &str = "config.toml";
 /// Action entries in order.
@@ -86,12 +85,13 @@ pub fn export_policies(
     options: &ExportOptions,
 ) -> Result<Manifest, DeployError> {
     let role_map_path = &config.robot.role_map;
+    // A robot that does not load is named as such; reading or rewriting its files is I/O.
     let robot = DualArmRobot::load(role_map_path).map_err(|e| DeployError::Robot {
         path: role_map_path.clone(),
         source: Box::new(e),
     })?;
-    let urdf = fs::read(&robot.urdf_path).map_err(io(&robot.urdf_path))?;
-    let role_map = role_map_copy(role_map_path)?;
+    let (urdf, role_map) =
+        robot_files(role_map_path, "bundle").map_err(|e| checkpoint_err(&e.path, e.message))?;
 
     let spec = ObservationSpec::new(config.env.observation);
     let sizes = PolicyNetwork::mlp_config(&config.sac).layer_sizes();
@@ -224,24 +224,6 @@ pub fn export_policies(
     files.push((MANIFEST_FILE.into(), manifest.to_json().into_bytes()));
     write_bundle_atomically(out, &files)?;
     Ok(manifest)
-}
-
-/// The role map's text with its `urdf` key pointing at the bundle's copy.
-fn role_map_copy(path: &Path) -> Result<String, DeployError> {
-    let text = fs::read_to_string(path).map_err(io(path))?;
-    let mut table: toml::Table = toml::from_str(&text).map_err(|e| DeployError::Checkpoint {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
-    table.insert("urdf".into(), toml::Value::String(URDF_FILE.into()));
-    let body = toml::to_string_pretty(&table).map_err(|e| DeployError::Checkpoint {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
-    Ok(format!(
-        "# Role map of this bundle (copied from {}); `urdf` names the bundle's copy.\n{body}",
-        path.file_name().unwrap_or_default().to_string_lossy()
-    ))
 }
 
 /// Writes `files` into a fresh sibling directory, then swaps it in by rename, so `out` holds

@@ -3,7 +3,8 @@
 //! state, the loop's counters and the resolved config — in one directory replaced atomically.
 //!
 //! Layout of `<run>/checkpoint/`: `state.json`, `config.toml`, `right/` and `left/` (agent
-//! checkpoints, see `sac::checkpoint`), `replay_right.bin` and `replay_left.bin` (bincode).
+//! checkpoints, see `sac::checkpoint`), `replay_right.bin` and `replay_left.bin` (bincode), and
+//! `hindsight.bin` (bincode) while hindsight relabelling keeps transitions of rounds in progress.
 
 use std::fs::File;
 use std::io::{BufReader, BufWriter};
@@ -14,11 +15,14 @@ use dual_arm_env::env::EnvSnapshot;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use super::hindsight::ArmEpisode;
 use super::metrics::{LossMeans, RoundRecord};
 use crate::sac::checkpoint::write_atomically;
 use crate::sac::{Agent, CheckpointError, DualAgents, ReplaySet, SacConfig};
 
 const FORMAT: &str = "dual-arm-sac/run";
+/// The kept hindsight transitions, beside `state.json` (only when there are any).
+const HINDSIGHT_FILE: &str = "hindsight.bin";
 const VERSION: u32 = 1;
 
 /// What a round in progress has accumulated (per environment).
@@ -99,6 +103,11 @@ pub struct LoopState {
     /// (`train.held_exploration`; absent in checkpoints written before it existed: none).
     #[serde(default)]
     pub collided: Vec<[bool; 2]>,
+    /// Each environment's arms' transitions of the round in progress, kept for hindsight
+    /// relabelling (`train.hindsight_relabels`), right and left; saved in `hindsight.bin`, not in
+    /// `state.json` (absent: none kept).
+    #[serde(skip)]
+    pub hindsight: Vec<[ArmEpisode; 2]>,
 }
 
 /// A run checkpoint that cannot be written or read.
@@ -175,6 +184,12 @@ pub fn save(
         let inner = || -> Result<(), RunCheckpointError> {
             write_replay(&tmp.join("replay_right.bin"), agents.right.replay())?;
             write_replay(&tmp.join("replay_left.bin"), agents.left.replay())?;
+            if state.hindsight.iter().flatten().any(|e| !e.is_empty()) {
+                let path = tmp.join(HINDSIGHT_FILE);
+                let file = File::create(&path).map_err(|e| file_error(&path, e))?;
+                bincode::serialize_into(BufWriter::new(file), &state.hindsight)
+                    .map_err(|e| file_error(&path, e))?;
+            }
             let path = tmp.join("state.json");
             let text = serde_json::to_string(state).map_err(|e| file_error(&path, e))?;
             std::fs::write(&path, text).map_err(|e| file_error(&path, e))?;
@@ -190,7 +205,13 @@ pub fn save(
 pub fn load(dir: &Path, config: &SacConfig) -> Result<(DualAgents, LoopState), RunCheckpointError> {
     let path = dir.join("state.json");
     let text = std::fs::read_to_string(&path).map_err(|e| file_error(&path, e))?;
-    let state: LoopState = serde_json::from_str(&text).map_err(|e| file_error(&path, e))?;
+    let mut state: LoopState = serde_json::from_str(&text).map_err(|e| file_error(&path, e))?;
+    let path = dir.join(HINDSIGHT_FILE);
+    if path.is_file() {
+        let file = File::open(&path).map_err(|e| file_error(&path, e))?;
+        state.hindsight =
+            bincode::deserialize_from(BufReader::new(file)).map_err(|e| file_error(&path, e))?;
+    }
     if state.format != FORMAT || state.version != VERSION {
         return Err(file_error(
             &path,
@@ -235,6 +256,7 @@ impl LoopState {
             guided: Vec::new(),
             held: Vec::new(),
             collided: Vec::new(),
+            hindsight: Vec::new(),
         }
     }
 }

@@ -44,6 +44,10 @@ pub struct TrainSection {
     pub held_exploration: f64,
     /// Guided exploration by the joint-linear baseline (default: off).
     pub guide: GuideConfig,
+    /// Hindsight relabelling (HER, "future" goals): each transition is stored this many more
+    /// times, the target replaced by a pose the arm reached later in the same round (default:
+    /// 0, off). Needs `action_repeat = 1`.
+    pub hindsight_relabels: usize,
 }
 
 /// Guided exploration: a share of the rounds is driven by the joint-linear baseline (its next
@@ -99,6 +103,7 @@ impl Default for TrainSection {
             action_repeat: 1,
             held_exploration: 0.0,
             guide: GuideConfig::default(),
+            hindsight_relabels: 0,
         }
     }
 }
@@ -236,6 +241,12 @@ impl TrainConfig {
             return Err(format!(
                 "train.held_exploration = {}: must be in [0, 1]",
                 t.held_exploration
+            ));
+        }
+        if t.hindsight_relabels > 0 && t.action_repeat != 1 {
+            return Err(format!(
+                "train.hindsight_relabels = {}: needs train.action_repeat = 1 (it is {})",
+                t.hindsight_relabels, t.action_repeat
             ));
         }
         if t.recent_rounds == 0 {

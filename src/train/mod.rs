@@ -3,6 +3,7 @@
 
 pub mod checkpoint;
 pub mod config;
+pub mod hindsight;
 pub mod metrics;
 pub mod plots;
 pub mod tensorboard;

@@ -8,7 +8,9 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
+use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::StepResult;
+use dual_arm_env::hindsight::{ArmTransitionPoses, ToolPose};
 use dual_arm_env::observation::ObservationSpec;
 use dual_arm_env::planners::joint_linear_action;
 use dual_arm_env::vec_env::VecEnv;
@@ -19,14 +21,18 @@ use rand_chacha::ChaCha8Rng;
 
 use super::checkpoint::{self, HeldAction, IntervalProgress, LoopState, RunCheckpointError};
 use super::config::{GuideConfig, TrainConfig};
+use super::hindsight::Relabelling;
 use super::metrics::{IntervalRow, MetricsLog, RoundRecord};
 use super::plots::{PlotError, write_learning_curves};
 use super::tensorboard::EventWriter;
 use crate::random_action::random_action_with_probability;
+use crate::robot_files::{ROLE_MAP_FILE, URDF_FILE, robot_files};
 use crate::sac::{AgentError, ConfigError, DualAgents, UpdateStats};
 
 /// Name of the checkpoint folder inside a run directory.
 pub const CHECKPOINT_DIR: &str = "checkpoint";
+/// Name of the folder inside a run directory that holds its copy of the robot.
+pub const ROBOT_DIR: &str = "robot";
 /// Name of the learning-curve plot inside a run directory.
 pub const PLOT_FILE: &str = "learning_curves.png";
 
@@ -159,7 +165,14 @@ pub fn train(
     let run_dir = &options.run_dir;
     std::fs::create_dir_all(run_dir).map_err(io_error(run_dir))?;
     let checkpoint_dir = run_dir.join(CHECKPOINT_DIR);
-    let config_toml = config.to_toml();
+    // A fresh run trains with its own copy of the robot, so that the run can move.
+    let effective = if options.resume {
+        resumed_config(config, &checkpoint_dir, run_dir)?
+    } else {
+        with_robot_copy(config, run_dir)?
+    };
+    let config = &effective;
+    let config_toml = saved_config_toml(config, run_dir, &checkpoint_dir);
     let robot = Arc::new(DualArmRobot::load(&config.robot.role_map)?);
     let env_cfg = &config.env;
     let sac_cfg = &config.sac;
@@ -168,19 +181,6 @@ pub fn train(
 
     let mut venv = VecEnv::new(Arc::clone(&robot), env_cfg, seeds.envs)?;
     let (mut agents, mut state) = if options.resume {
-        let saved_path = checkpoint_dir.join("config.toml");
-        let saved = std::fs::read_to_string(&saved_path).map_err(io_error(&saved_path))?;
-        // Only the step budget may change on resume.
-        let same = toml::from_str::<TrainConfig>(&saved).is_ok_and(|mut c| {
-            c.train.total_steps = t.total_steps;
-            c == *config
-        });
-        if !same {
-            return Err(TrainError::Resume {
-                run_dir: run_dir.clone(),
-                message: "the config differs from the one the run was started with (see checkpoint/config.toml)".into(),
-            });
-        }
         let (agents, state) = checkpoint::load(&checkpoint_dir, sac_cfg)?;
         if state.envs.len() != venv.len() {
             return Err(TrainError::Resume {
@@ -205,7 +205,11 @@ pub fn train(
             ChaCha8Rng::seed_from_u64(seeds.actions),
             seeds.updates.map(ChaCha8Rng::seed_from_u64),
         );
-        std::fs::write(run_dir.join("config.toml"), &config_toml).map_err(io_error(run_dir))?;
+        std::fs::write(
+            run_dir.join("config.toml"),
+            saved_config_toml(config, run_dir, run_dir),
+        )
+        .map_err(io_error(run_dir))?;
         (agents, state)
     };
 
@@ -231,7 +235,8 @@ pub fn train(
         Vec::new()
     };
 
-    let dim = ObservationSpec::new(env_cfg.observation).dim();
+    let spec = ObservationSpec::new(env_cfg.observation);
+    let dim = spec.dim();
     let n = venv.len();
     let guide = t.guide;
     if state.guided.len() != n {
@@ -253,6 +258,11 @@ pub fn train(
     if state.collided.len() != n {
         state.collided = vec![[false; 2]; n];
     }
+    if state.hindsight.len() != n {
+        state.hindsight = vec![Default::default(); n];
+    }
+    // The tool poses before each cycle, for hindsight relabelling (read from the environments).
+    let mut tools_before = vec![[ToolPose::default(); 2]; n];
     let mut buf = Buffers {
         obs: [vec![0.0; n * dim], vec![0.0; n * dim]],
         actions: [vec![0.0; n * 8], vec![0.0; n * 8]],
@@ -337,10 +347,24 @@ pub fn train(
                 *action = h.action;
             }
         }
+        if t.hindsight_relabels > 0 {
+            for (before, env) in tools_before.iter_mut().zip(venv.envs()) {
+                *before = [env.tool_pose(ArmSide::Right), env.tool_pose(ArmSide::Left)];
+            }
+        }
+        let curriculum = *venv.curriculum();
         let results = venv.step(&buf.pairs)?;
         state.step += 1;
         for (i, r) in results.iter().enumerate() {
             let Some(r) = r else { continue };
+            let hindsight = Hindsight {
+                relabels: t.hindsight_relabels,
+                robot: &robot,
+                spec: &spec,
+                env: env_cfg,
+                curriculum: &curriculum,
+                tools_before: &tools_before[i],
+            };
             record_step(
                 &mut agents,
                 &mut state,
@@ -349,6 +373,7 @@ pub fn train(
                 t.action_repeat,
                 r,
                 &guide,
+                &hindsight,
                 &mut log,
             )
             .map_err(io_error(run_dir))?;
@@ -460,6 +485,80 @@ pub fn train(
     })
 }
 
+/// The config a resumed run continues with: the one its checkpoint saved, with `config`'s step
+/// budget, the only thing that may change. The robot is the checkpoint's (a fresh run's own copy),
+/// whatever `config` names.
+fn resumed_config(
+    config: &TrainConfig,
+    checkpoint_dir: &Path,
+    run_dir: &Path,
+) -> Result<TrainConfig, TrainError> {
+    let path = checkpoint_dir.join("config.toml");
+    let text = std::fs::read_to_string(&path).map_err(io_error(&path))?;
+    let differs = |message: String| TrainError::Resume {
+        run_dir: run_dir.to_path_buf(),
+        message,
+    };
+    let mut saved = TrainConfig::from_toml_str(&text, &path).map_err(|e| differs(e.to_string()))?;
+    saved.train.total_steps = config.train.total_steps;
+    let mut given = config.clone();
+    given.robot = saved.robot.clone();
+    if given != saved {
+        return Err(differs(
+            "the config differs from the one the run was started with (see checkpoint/config.toml)"
+                .into(),
+        ));
+    }
+    Ok(saved)
+}
+
+/// `config` with its robot copied into `run_dir/robot/` (role map and URDF) and `robot.role_map`
+/// pointing at the copy.
+fn with_robot_copy(config: &TrainConfig, run_dir: &Path) -> Result<TrainConfig, TrainError> {
+    let dir = run_dir.join(ROBOT_DIR);
+    let (urdf, role_map) =
+        robot_files(&config.robot.role_map, "run").map_err(|e| TrainError::Io {
+            path: e.path,
+            source: std::io::Error::other(e.message),
+        })?;
+    std::fs::create_dir_all(&dir).map_err(io_error(&dir))?;
+    for (name, bytes) in [(URDF_FILE, urdf), (ROLE_MAP_FILE, role_map.into_bytes())] {
+        let path = dir.join(name);
+        std::fs::write(&path, bytes).map_err(io_error(&path))?;
+    }
+    let path = dir.join(ROLE_MAP_FILE);
+    let mut copy = config.clone();
+    copy.robot.role_map = std::fs::canonicalize(&path).map_err(io_error(&path))?;
+    Ok(copy)
+}
+
+/// The resolved config as saved in `folder` (the run directory or its checkpoint): a role map
+/// inside the run's robot copy is written relative to `folder`, so the saved config resolves
+/// wherever the run directory goes; any other stays absolute (runs from before the copy).
+fn saved_config_toml(config: &TrainConfig, run_dir: &Path, folder: &Path) -> String {
+    let robot_dir = std::fs::canonicalize(run_dir.join(ROBOT_DIR)).ok();
+    match robot_dir.and_then(|d| {
+        config
+            .robot
+            .role_map
+            .strip_prefix(d)
+            .ok()
+            .map(Path::to_path_buf)
+    }) {
+        Some(inside) => {
+            let up = if folder == run_dir {
+                PathBuf::new()
+            } else {
+                PathBuf::from("..")
+            };
+            let mut relative = config.clone();
+            relative.robot.role_map = up.join(ROBOT_DIR).join(inside);
+            relative.to_toml()
+        }
+        None => config.to_toml(),
+    }
+}
+
 /// `train.held_exploration`: each arm flagged in `collided` (per environment: right, left) gets,
 /// with probability `p`, a uniform random action in place of its policy's in `actions` (per arm:
 /// 8 values per environment, environments in order). Draws nothing where no arm is flagged or
@@ -487,8 +586,19 @@ fn draw_guided(guide: &GuideConfig, step: u64, rng: &mut ChaCha8Rng) -> bool {
     share > 0.0 && rng.random::<f64>() < share
 }
 
-/// Stores the transitions of environment `i` and closes its round when it ended (drawing whether
-/// the next one is guided).
+/// What hindsight relabelling needs for one environment's step (`relabels` 0: off).
+struct Hindsight<'a> {
+    relabels: usize,
+    robot: &'a DualArmRobot,
+    spec: &'a ObservationSpec,
+    env: &'a dual_arm_env::config::EnvConfig,
+    curriculum: &'a Curriculum,
+    /// Right and left tool poses before the cycle.
+    tools_before: &'a [ToolPose; 2],
+}
+
+/// Stores the transitions of environment `i` (and, when an arm's part of the round ended, their
+/// hindsight copies) and closes its round when it ended (drawing whether the next one is guided).
 #[allow(clippy::too_many_arguments)]
 fn record_step(
     agents: &mut DualAgents,
@@ -498,6 +608,7 @@ fn record_step(
     action_repeat: u64,
     r: &StepResult,
     guide: &GuideConfig,
+    hindsight: &Hindsight,
     log: &mut MetricsLog,
 ) -> std::io::Result<()> {
     let progress = &mut state.rounds_in_progress[i];
@@ -533,9 +644,37 @@ fn record_step(
                 step.truncated,
             )
             .map_err(std::io::Error::other)?;
+        state.transitions[a] += 1;
+        if hindsight.relabels > 0 {
+            let side = [ArmSide::Right, ArmSide::Left][a];
+            let episode = &mut state.hindsight[i][a];
+            episode.push(
+                &held.obs,
+                &held.action,
+                &step.observation[..dim],
+                step.truncated,
+                ArmTransitionPoses {
+                    before: hindsight.tools_before[a],
+                    after: step.tool,
+                    joints_after: step.joints_rad,
+                    event: step.events.any(),
+                },
+            );
+            if step.terminated || step.truncated || r.round_ended {
+                let how = Relabelling {
+                    relabels: hindsight.relabels,
+                    arm: hindsight.robot.arm(side),
+                    spec: hindsight.spec,
+                    env: hindsight.env,
+                    curriculum: hindsight.curriculum,
+                };
+                episode
+                    .relabel_into(&how, &mut state.rng_actions, agent.replay_mut(), i)
+                    .map_err(std::io::Error::other)?;
+            }
+        }
         held.reward = 0.0;
         held.cycles = 0;
-        state.transitions[a] += 1;
     }
     if r.round_ended {
         let progress = std::mem::take(&mut state.rounds_in_progress[i]);
