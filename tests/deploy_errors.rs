@@ -273,3 +273,31 @@ fn exporting_a_missing_checkpoint_names_it_and_writes_nothing() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The `export` binary refuses to replace a file that is not a bundle, saying why once.
+#[test]
+fn export_onto_a_plain_file_says_why_once() {
+    let dir = scratch("export-onto-file");
+    let file = dir.join("notes.md");
+    std::fs::write(&file, "keep me").unwrap();
+    let shipped = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("checkpoints/default-cpu");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_export"))
+        .args([
+            "--checkpoint".as_ref(),
+            shipped.as_os_str(),
+            "--out".as_ref(),
+            file.as_os_str(),
+        ])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let stderr = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(
+        stderr.matches("refusing to replace it").count(),
+        1,
+        "{stderr}"
+    );
+    assert!(stderr.contains("notes.md"), "{stderr}");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep me");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

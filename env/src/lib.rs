@@ -14,6 +14,7 @@ pub mod kinematics;
 pub mod observation;
 mod paden_kahan;
 pub mod planners;
+pub mod report;
 pub mod reward;
 pub mod robot;
 pub mod task;

@@ -76,7 +76,7 @@ struct Args {
 
 fn main() {
     if let Err(e) = run() {
-        eprintln!("error: {e:#}");
+        eprintln!("error: {}", dual_arm_env::report::error_chain(e.as_ref()));
         std::process::exit(1);
     }
 }

@@ -34,7 +34,7 @@ fn main() -> ExitCode {
     match run() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", dual_arm_env::report::error_chain(e.as_ref()));
             ExitCode::FAILURE
         }
     }

@@ -11,6 +11,7 @@ pub mod inference;
 pub mod losses;
 pub mod networks;
 pub mod noise;
+pub mod pendulum;
 pub mod replay;
 pub mod scalar_adam;
 pub mod squashed_gaussian;
