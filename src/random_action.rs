@@ -1,5 +1,5 @@
-//! The one random-action draw behind `train.held_exploration`, `evaluate --held-escape` and
-//! `Planner::set_held_escape`, so that all three consume their RNG streams the same way.
+//! The one random-action draw behind `evaluate --held-escape` and `Planner::set_held_escape`,
+//! so that both consume their RNG streams the same way.
 
 use rand::Rng;
 

@@ -79,8 +79,11 @@ fn train_bin(config: &Path) -> (i32, String) {
 fn broken_configs_fail_naming_the_file_and_the_key() {
     let dir = std::env::temp_dir().join(format!("dual-arm-sac-configs-{}", std::process::id()));
     let smoke = std::fs::read_to_string(root().join("configs/smoke.toml")).unwrap();
-    let role_map = root().join("models/dual_arm.toml");
-    let smoke = smoke.replace("../models/dual_arm.toml", &role_map.display().to_string());
+    let role_map = root().join("models/dual_arm_iiwa.toml");
+    let smoke = smoke.replace(
+        "../models/dual_arm_iiwa.toml",
+        &role_map.display().to_string(),
+    );
     let cases = [
         (
             "unknown-key.toml",
@@ -103,99 +106,27 @@ fn broken_configs_fail_naming_the_file_and_the_key() {
             "tau",
         ),
         (
-            "bad-residual.toml",
-            smoke.replace("max_steps = 60", "max_steps = 60\nresidual_scale = 0.0"),
+            "bad-joint-speed-weights.toml",
+            smoke.replace(
+                "max_steps = 60",
+                "max_steps = 60\njoint_speed_weights = [1.0, 3.0, 1.0, -3.0, 1.0, 3.0, 1.0]",
+            ),
+            "joint_speed_weights",
+        ),
+        (
+            "bad-joint-limit.toml",
+            smoke.replace("max_steps = 60", "max_steps = 60\njoint_limit = \"stop\""),
+            "joint_limit",
+        ),
+        (
+            "bad-hindsight.toml",
+            smoke.replace("[train]", "[train]\nhindsight_relabels = -1"),
+            "hindsight_relabels",
+        ),
+        (
+            "retired-residual-key.toml",
+            smoke.replace("max_steps = 60", "max_steps = 60\nresidual_scale = 0.01"),
             "residual_scale",
-        ),
-        (
-            "fallback-without-base.toml",
-            smoke.replace("max_steps = 60", "max_steps = 60\nbase_fallback = true"),
-            "base_fallback",
-        ),
-        (
-            "fallback-step-without-fallback.toml",
-            smoke.replace("max_steps = 60", "max_steps = 60\nfallback_step = \"joint\""),
-            "fallback_step",
-        ),
-        (
-            "bad-fallback-step.toml",
-            smoke.replace(
-                "max_steps = 60",
-                "max_steps = 60\naction_base = \"joint-linear\"\nbase_fallback = true\nfallback_step = \"ik\"",
-            ),
-            "fallback_step",
-        ),
-        (
-            "bad-mean-action-penalty.toml",
-            smoke.replace("[sac]", "[sac]\nmean_action_penalty = -1.0"),
-            "mean_action_penalty",
-        ),
-        (
-            "near-scale-without-base.toml",
-            smoke.replace("max_steps = 60", "max_steps = 60\nresidual_scale_near = 1.0"),
-            "residual_scale_near",
-        ),
-        (
-            "bad-near-distance.toml",
-            smoke.replace(
-                "max_steps = 60",
-                "max_steps = 60\naction_base = \"joint-linear\"\nresidual_scale_near = 1.0\nresidual_near_m = 0.0",
-            ),
-            "residual_near_m",
-        ),
-        (
-            "blocked-scale-without-base.toml",
-            smoke.replace("max_steps = 60", "max_steps = 60\nresidual_scale_blocked = 1.0"),
-            "residual_scale_blocked",
-        ),
-        (
-            "bad-blocked-scale.toml",
-            smoke.replace(
-                "max_steps = 60",
-                "max_steps = 60\naction_base = \"joint-linear\"\nresidual_scale_blocked = 2.0",
-            ),
-            "residual_scale_blocked",
-        ),
-        (
-            "too-many-collision-prone-envs.toml",
-            smoke.replace("max_steps = 60", "max_steps = 60\ncollision_prone_envs = 9"),
-            "collision_prone_envs",
-        ),
-        (
-            "bad-held-exploration.toml",
-            smoke.replace("[train]", "[train]\nheld_exploration = 1.5"),
-            "train.held_exploration",
-        ),
-        (
-            "zero-action-repeat.toml",
-            smoke.replace("[train]", "[train]\naction_repeat = 0"),
-            "action_repeat",
-        ),
-        (
-            "bad-action-penalty.toml",
-            smoke.replace("[sac]", "[env.reward]\naction_penalty = -0.5\n\n[sac]"),
-            "reward.action_penalty",
-        ),
-        (
-            "guide-on-base.toml",
-            smoke
-                .replace(
-                    "recent_rounds = 20",
-                    "recent_rounds = 20\nguide = { share = 0.5, until_step = 100 }",
-                )
-                .replace(
-                    "max_steps = 60",
-                    "max_steps = 60\naction_base = \"joint-linear\"",
-                ),
-            "train.guide.share",
-        ),
-        (
-            "bad-guide.toml",
-            smoke.replace(
-                "recent_rounds = 20",
-                "recent_rounds = 20\nguide = { share = 1.5, until_step = 100 }",
-            ),
-            "train.guide.share",
         ),
         (
             "missing-urdf.toml",

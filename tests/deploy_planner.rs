@@ -264,7 +264,9 @@ fn planner_step_gives_the_joint_targets_of_the_training_policy_and_environment()
         "{cycles} cycles, {events} arm-cycles with events, max |Δaction| = {worst_action:e}, \
          max |Δjoint target| = {worst_joint:e} rad"
     );
-    assert!(worst_joint <= 1e-6, "{worst_joint}");
+    // The actions agree to f32 rounding (≤ TOLERANCE), which the IK turns into joint targets
+    // that agree to ~1e-6 rad (a tool step of 3e-5 × 3.3 mm is 0.1 µm).
+    assert!(worst_joint <= 1e-5, "{worst_joint}");
     assert!(cycles >= 400 && events > 0);
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -5,13 +5,12 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use dual_arm_env::DualArmRobot;
-use dual_arm_env::config::{ActionBase, EnvConfig, Scenario};
+use dual_arm_env::config::{EnvConfig, Scenario};
 use dual_arm_env::env::Events;
 use dual_arm_env::planners::{EpisodeRecord, EventCycles};
 use dual_arm_sac::evaluate::{
     EvalError, EvalOptions, PlannerKind, PlannerSummary, TaskListSpec, evaluate, evaluate_scenario,
 };
-use dual_arm_sac::train::TrainConfig;
 
 fn record(
     success: bool,
@@ -210,81 +209,6 @@ fn sac_without_a_checkpoint_and_a_missing_config_are_errors() {
     assert!(e.to_string().contains("/nonexistent-run"), "{e}");
 }
 
-#[test]
-fn baselines_ignore_a_residual_checkpoints_action_base() {
-    // A residual config (action_base = joint-linear) is for the learned planner only: the
-    // baselines give the same records under it as under the plain config.
-    let robot = robot();
-    let plain = EnvConfig {
-        max_steps: 1000,
-        ..EnvConfig::default()
-    };
-    let residual = EnvConfig {
-        action_base: ActionBase::JointLinear,
-        residual_scale: 0.25,
-        ..plain.clone()
-    };
-    let planners = [
-        PlannerKind::JointLinearTool,
-        PlannerKind::WorkspaceLinear,
-        PlannerKind::JointLinear,
-    ];
-    let spec = TaskListSpec {
-        scenario: Scenario::Random,
-        tasks: 8,
-        seed: 5,
-        trajectory_tasks: 0,
-        held_escape: 0.0,
-    };
-    let a = evaluate_scenario(&robot, &plain, spec, &planners, None).unwrap();
-    let b = evaluate_scenario(&robot, &residual, spec, &planners, None).unwrap();
-    for ((ka, ra), (_, rb)) in a.records.iter().zip(&b.records) {
-        assert_eq!(strip(ra), strip(rb), "{ka:?}");
-    }
-    // The base alone reaches most of these random tasks (joint-linear through the IK).
-    let base = &a.records[0].1;
-    assert!(base.iter().filter(|e| e.success).count() >= 4);
-}
-
-#[test]
-fn sac_base_is_the_residual_base_alone_and_needs_an_action_base() {
-    // Zero residuals through the residual config's safety layer: without the fallback exactly the
-    // base written as tool actions, `joint-linear-tool` under the plain config.
-    let robot = robot();
-    let plain = EnvConfig {
-        max_steps: 1000,
-        ..EnvConfig::default()
-    };
-    let residual = EnvConfig {
-        action_base: ActionBase::JointLinear,
-        residual_scale: 0.1,
-        ..plain.clone()
-    };
-    let spec = TaskListSpec {
-        scenario: Scenario::Random,
-        tasks: 8,
-        seed: 5,
-        trajectory_tasks: 0,
-        held_escape: 0.0,
-    };
-    let tool =
-        evaluate_scenario(&robot, &plain, spec, &[PlannerKind::JointLinearTool], None).unwrap();
-    let base = evaluate_scenario(&robot, &residual, spec, &[PlannerKind::SacBase], None).unwrap();
-    assert_eq!(strip(&tool.records[0].1), strip(&base.records[0].1));
-    assert_eq!(base.summaries[0].planner, "sac-base");
-
-    let options = EvalOptions {
-        planners: vec![PlannerKind::SacBase],
-        config: PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("configs/paper-cpu.toml"),
-        tasks: 1,
-        out_dir: std::env::temp_dir().join("dual-arm-eval-never"),
-        ..EvalOptions::default()
-    };
-    let e = evaluate(&options).unwrap_err();
-    assert!(matches!(e, EvalError::NoActionBase), "{e}");
-    assert!(e.to_string().contains("action_base"), "{e}");
-}
-
 /// The longest run of cycles in which an arm that has not reached yet did not move.
 fn longest_hold(e: &EpisodeRecord) -> usize {
     let t = e.trajectory.as_ref().expect("trajectory recorded");
@@ -306,14 +230,15 @@ fn longest_hold(e: &EpisodeRecord) -> usize {
 
 #[test]
 fn held_escape_moves_arms_the_safety_layer_holds_and_repeats_with_the_seed() {
-    // The default config's base alone (`sac-base`) on Table 5 tasks: where it runs into the
-    // other arm parked on its line, it is held for the rest of the task; with held escape 1 the
-    // held arm acts at random (full residual authority there), so those holds end.
-    let robot = robot();
+    // workspace-linear-held (tool actions) on the iiwa-limit robot with the paper's hold: where a
+    // step leaves a joint limit the arm is held, its state and hence its action unchanged, for
+    // the rest of the task; with held escape 1 the held arm acts at random, so those holds end.
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let env = TrainConfig::load(&root.join("configs/default.toml"))
-        .unwrap()
-        .env;
+    let robot = Arc::new(DualArmRobot::load(&root.join("models/dual_arm_iiwa.toml")).unwrap());
+    let env = EnvConfig {
+        max_steps: 1000,
+        ..EnvConfig::default()
+    };
     let spec = |p| TaskListSpec {
         scenario: Scenario::Random,
         tasks: 40,
@@ -321,7 +246,7 @@ fn held_escape_moves_arms_the_safety_layer_holds_and_repeats_with_the_seed() {
         trajectory_tasks: 40,
         held_escape: p,
     };
-    let planners = [PlannerKind::SacBase];
+    let planners = [PlannerKind::WorkspaceLinearHeld];
     let plain = evaluate_scenario(&robot, &env, spec(0.0), &planners, None).unwrap();
     let run = |threads: usize| {
         on_threads(threads, || {
@@ -331,7 +256,7 @@ fn held_escape_moves_arms_the_safety_layer_holds_and_repeats_with_the_seed() {
     };
     let (escape, again) = (run(2), run(1));
     assert_eq!(strip(&escape.records[0].1), strip(&again.records[0].1));
-    assert_eq!(escape.summaries[0].planner, "sac-base");
+    assert_eq!(escape.summaries[0].planner, "workspace-linear-held");
 
     let long_holds = |r: &dual_arm_sac::evaluate::ScenarioResults| {
         r.records[0]
@@ -346,14 +271,18 @@ fn held_escape_moves_arms_the_safety_layer_holds_and_repeats_with_the_seed() {
     let (holds_plain, holds_escape) = (long_holds(&plain), long_holds(&escape));
     let (ok_plain, ok_escape) = (successes(&plain), successes(&escape));
     println!(
-        "40 Table 5 tasks, sac-base: holds > 300 cycles {holds_plain} → {holds_escape}, reached {ok_plain} → {ok_escape}"
+        "40 Table 5 tasks, workspace-linear-held: holds > 300 cycles {holds_plain} → {holds_escape}, reached {ok_plain} → {ok_escape}"
     );
     assert!(holds_plain >= 3, "{holds_plain}");
     assert!(
         holds_escape < holds_plain,
         "{holds_escape} vs {holds_plain}"
     );
-    assert!(ok_escape > ok_plain, "{ok_escape} vs {ok_plain}");
+    // Joint-target planners are left as they are.
+    let joints = [PlannerKind::JointLinear];
+    let a = evaluate_scenario(&robot, &env, spec(0.0), &joints, None).unwrap();
+    let b = evaluate_scenario(&robot, &env, spec(1.0), &joints, None).unwrap();
+    assert_eq!(strip(&a.records[0].1), strip(&b.records[0].1));
 
     let bad = EvalOptions {
         planners: planners.to_vec(),

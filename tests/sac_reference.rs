@@ -1,4 +1,4 @@
-//! SAC-v1 losses (and the optional mean-action penalty), gradients and one full update against
+//! SAC-v1 losses, gradients and one full update against
 //! the independent PyTorch reference (`tests/reference/sac_reference.py`, float64), on both backends.
 //!
 //! Tolerance: |rust − reference| ≤ 1e-5 · |reference| + 1e-6 (the 1e-6 absolute floor covers
@@ -77,8 +77,6 @@ struct Case {
     alpha_mode: String,
     alpha_initial: f32,
     target_entropy: f32,
-    /// λ of the mean-action penalty (0 in the plain SAC-v1 cases).
-    mean_penalty: f32,
     v_loss: f64,
     q1_loss: f64,
     q2_loss: f64,
@@ -141,7 +139,6 @@ fn config(f: &FixtureConfig, case: &Case, backend: Backend) -> SacConfig {
             target_entropy: case.target_entropy,
             lr: f.lr,
         },
-        mean_action_penalty: case.mean_penalty,
         replay_capacity: 16,
         n_buffers: 1,
         backend,
@@ -237,14 +234,7 @@ fn losses_and_gradients_match(backend: Backend) {
             v: &v,
             v_target: &v_target,
         };
-        let losses = sac_v1_losses(
-            nets,
-            &batch,
-            eps,
-            cfg.alpha.initial,
-            cfg.gamma,
-            cfg.mean_action_penalty,
-        );
+        let losses = sac_v1_losses(nets, &batch, eps, cfg.alpha.initial, cfg.gamma);
         let name = format!("{backend:?}/{}", case.name);
         let scalar = |t: &Tensor<1>| host(t.clone().detach().inner())[0] as f64;
         assert_close(&format!("{name} J_V"), scalar(&losses.v_loss), case.v_loss);

@@ -12,10 +12,7 @@ use dual_arm_env::{ArmSide, DualArmRobot};
 use dual_arm_sac::sac::{Agent, AgentWeights, DualAgents, ReplaySet};
 use dual_arm_sac::train::metrics::{IntervalRow, read_metrics};
 use dual_arm_sac::train::tensorboard::read_scalars;
-use dual_arm_sac::train::{
-    GuideConfig, TrainConfig, TrainError, TrainHooks, TrainOptions, checkpoint,
-    explore_after_collisions, train,
-};
+use dual_arm_sac::train::{TrainConfig, TrainError, TrainHooks, TrainOptions, checkpoint, train};
 
 fn smoke() -> TrainConfig {
     TrainConfig::load(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("configs/smoke.toml"))
@@ -109,45 +106,9 @@ fn deterministic(rows: &[IntervalRow]) -> Vec<IntervalRow> {
         .collect()
 }
 
-/// The smoke config with half of the rounds guided (the share falling to 0 at the last step), so
-/// that resume also covers the guide's state.
-fn smoke_guided() -> TrainConfig {
-    let mut config = smoke();
-    config.train.guide = GuideConfig {
-        share: 0.8,
-        until_step: config.train.total_steps,
-        noise: 0.2,
-    };
-    config
-}
-
 #[test]
 fn resuming_equals_an_uninterrupted_run() {
-    resume_equals_whole(&smoke_guided(), "whole", "split");
-}
-
-/// Actions held over 4 cycles: the split at step 150 falls inside held decisions.
-#[test]
-fn resuming_inside_held_actions_equals_an_uninterrupted_run() {
-    let mut config = smoke_guided();
-    config.train.action_repeat = 4;
-    resume_equals_whole(&config, "whole-repeat", "split-repeat");
-}
-
-/// Uniform actions after every self-collision cycle (`held_exploration = 1`): resume also covers
-/// the per-arm collision flags, and the exploration changes the run (nothing else differs from
-/// the plain run, so different weights mean that it acted).
-#[test]
-fn resuming_with_held_exploration_equals_an_uninterrupted_run() {
-    // Collision-prone tasks: the smoke run's random ones have no self-collision at all.
-    let mut plain = smoke_guided();
-    plain.env.scenario = Scenario::CollisionProne;
-    let mut config = plain.clone();
-    config.train.held_exploration = 1.0;
-    let (state, weights) = resume_equals_whole(&config, "whole-explore", "split-explore");
-    assert_eq!(state.collided.len(), config.env.num_envs);
-    let (_, plain_weights) = resume_equals_whole(&plain, "whole-plain", "split-plain");
-    assert!(weights != plain_weights, "held exploration changed nothing");
+    resume_equals_whole(&smoke(), "whole", "split");
 }
 
 /// Hindsight relabelling: the split falls inside rounds whose transitions are kept for
@@ -155,7 +116,7 @@ fn resuming_with_held_exploration_equals_an_uninterrupted_run() {
 /// of a finished arm episode besides the transitions themselves.
 #[test]
 fn resuming_with_hindsight_relabelling_equals_an_uninterrupted_run() {
-    let mut config = smoke_guided();
+    let mut config = smoke();
     config.train.hindsight_relabels = 2;
     // Room for every copy, so that the count below is exact.
     config.sac.replay_capacity = 10_000;
@@ -190,54 +151,6 @@ fn resuming_with_hindsight_relabelling_equals_an_uninterrupted_run() {
             "arm {a}"
         );
     }
-}
-
-/// `explore_after_collisions` replaces exactly the flagged arms' actions, each with probability
-/// p, by uniform draws on [−1, 1], and draws nothing at p = 0.
-#[test]
-fn held_exploration_replaces_only_flagged_arms_actions() {
-    use rand::SeedableRng;
-    let collided = [[true, false], [false, false], [true, true]];
-    let fresh = || [vec![5.0_f32; 3 * 8], vec![5.0_f32; 3 * 8]];
-    let flagged = |a: usize, i: usize| collided[i][a];
-
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-    let before = rng.clone();
-    let mut actions = fresh();
-    explore_after_collisions(&collided, 0.0, &mut rng, &mut actions);
-    assert_eq!(actions, fresh());
-    assert_eq!(rng, before, "p = 0 must not draw");
-
-    let (mut replaced, mut slots, mut sum, mut sum_sq, mut values) = (0, 0, 0.0, 0.0, 0);
-    for _ in 0..2000 {
-        let mut actions = fresh();
-        explore_after_collisions(&collided, 0.25, &mut rng, &mut actions);
-        for (a, arm) in actions.iter().enumerate() {
-            for (i, chunk) in arm.chunks(8).enumerate() {
-                let changed = chunk.iter().any(|v| *v != 5.0);
-                // Untouched unless flagged; a replaced action is replaced whole.
-                assert!(flagged(a, i) || !changed);
-                assert!(!changed || chunk.iter().all(|v| (-1.0..=1.0).contains(v)));
-                if flagged(a, i) {
-                    slots += 1;
-                    replaced += usize::from(changed);
-                }
-                if changed {
-                    values += 8;
-                    sum += chunk.iter().map(|v| f64::from(*v)).sum::<f64>();
-                    sum_sq += chunk.iter().map(|v| f64::from(*v).powi(2)).sum::<f64>();
-                }
-            }
-        }
-    }
-    let share = replaced as f64 / slots as f64;
-    assert!((share - 0.25).abs() < 0.03, "{share}");
-    // Uniform on [−1, 1]: mean 0, mean square 1/3.
-    let (mean, mean_sq) = (sum / values as f64, sum_sq / values as f64);
-    assert!(
-        mean.abs() < 0.02 && (mean_sq - 1.0 / 3.0).abs() < 0.02,
-        "{mean} {mean_sq}"
-    );
 }
 
 fn resume_equals_whole(
@@ -287,8 +200,6 @@ fn resume_equals_whole(
     );
     assert_eq!(sa.curriculum, sb.curriculum);
     assert_eq!(sa.envs, sb.envs);
-    assert_eq!(sa.held, sb.held);
-    assert_eq!(sa.collided, sb.collided);
     assert_eq!(sa.hindsight, sb.hindsight);
     let (ma, mb) = (
         read_metrics(&whole.join("metrics.csv")).unwrap(),
@@ -300,12 +211,6 @@ fn resume_equals_whole(
     assert_eq!(
         rounds,
         std::fs::read_to_string(split.join("rounds.csv")).unwrap()
-    );
-    // Both kinds of round happened, so both paths were resumed.
-    let guided: Vec<bool> = rounds.lines().skip(1).map(|l| l.ends_with(",1")).collect();
-    assert!(
-        guided.iter().any(|g| *g) && guided.iter().any(|g| !*g),
-        "{guided:?}"
     );
     std::fs::remove_dir_all(&whole).unwrap();
     std::fs::remove_dir_all(&split).unwrap();
@@ -321,33 +226,6 @@ struct Stored {
     next_obs: Vec<f32>,
     terminated: bool,
     truncated: bool,
-}
-
-/// A decision being replayed: its stored transition (`None`: the one still held when the run
-/// stopped), cycles and summed reward so far.
-#[derive(Clone, Debug)]
-struct Replaying {
-    stored: Option<Stored>,
-    cycles: u64,
-    reward: f32,
-}
-
-/// With `train.action_repeat = 7` a replay transition is one decision held for seven cycles (fewer
-/// only where the arm's round ended). Checked by re-simulating the environments from the same seed
-/// with the stored actions held that way: every stored observation, summed reward, next
-/// observation and flag comes back, and what is left over is the checkpoint's held action.
-#[test]
-fn held_actions_become_one_transition_per_decision() {
-    let mut config = smoke();
-    config.train.action_repeat = 7;
-    let replayed = replay_matches_the_environment(&config, "repeat");
-    // Both kinds happened: decisions held for K cycles and decisions cut short by a round's end.
-    assert!(
-        replayed.full > 100 && replayed.short > 5,
-        "{} full, {} short",
-        replayed.full,
-        replayed.short
-    );
 }
 
 /// One transition per arm and cycle (the paper's data path): the replay rows a run stored are a
@@ -368,10 +246,9 @@ fn replay_rows_are_the_environment_replayed_with_the_stored_actions() {
     config.env.curriculum.pos_tolerance_final_m = 0.3;
     config.env.curriculum.quat_tolerance_final = 1.5;
     let r = replay_matches_the_environment(&config, "replay");
-    assert_eq!(r.short, 0, "one cycle per transition");
     // Every case happened, so the comparison covered it.
     assert!(
-        r.full > 500 && r.held > 20 && r.waiting > 20 && r.terminated >= 3 && r.truncated > 5,
+        r.stored > 500 && r.held > 20 && r.waiting > 20 && r.terminated >= 3 && r.truncated > 5,
         "{r:?}"
     );
 }
@@ -379,10 +256,8 @@ fn replay_rows_are_the_environment_replayed_with_the_stored_actions() {
 /// What a replay check covered.
 #[derive(Debug, Default)]
 struct Replayed {
-    /// Transitions spanning `action_repeat` cycles.
-    full: usize,
-    /// Transitions cut short by the arm's round ending.
-    short: usize,
+    /// Transitions compared.
+    stored: usize,
     /// Cycles in which the safety layer held an active arm.
     held: usize,
     /// Cycles of an arm waiting after it reached.
@@ -394,11 +269,9 @@ struct Replayed {
 }
 
 /// Trains `config` into a fresh run, then re-simulates its environments from the same seed with
-/// the stored actions (each held `action_repeat` cycles) and asserts that every stored
-/// observation, summed reward, next observation and flag comes back, that every transition is
-/// accounted for, and that what is left over is the checkpoint's held action.
+/// the stored actions and asserts that every stored observation, reward, next observation and
+/// flag comes back and that every transition is accounted for.
 fn replay_matches_the_environment(config: &TrainConfig, name: &str) -> Replayed {
-    let k = config.train.action_repeat;
     let dir = fresh_dir(name);
     train(
         config,
@@ -434,38 +307,27 @@ fn replay_matches_the_environment(config: &TrainConfig, name: &str) -> Replayed 
             })
         })
         .collect();
-    let mut current: Vec<[Option<Replaying>; 2]> = vec![[None, None]; n];
     for _ in 0..state.step {
+        // The transition each arm is about to replay (`None`: waiting after it reached, so the
+        // action is ignored and nothing is stored).
+        let mut current: Vec<[Option<Stored>; 2]> = vec![[None, None]; n];
         let mut pairs = vec![[[0.0f32; 8]; 2]; n];
         for i in 0..n {
             for a in 0..2 {
                 let env = &venv.envs()[i];
                 if env.reached(sides[a]) {
-                    // Waiting for the other arm: the action is ignored and nothing is stored.
                     continue;
                 }
-                let obs = env.observation(sides[a])[..dim].to_vec();
-                let slot = &mut current[i][a];
-                if slot.is_none() {
-                    let stored = queues[i][a].pop_front();
-                    if let Some(t) = &stored {
-                        assert_eq!(t.obs, obs, "decision observation, env {i} arm {a}");
-                    } else {
-                        assert_eq!(state.held[i][a].obs, obs, "held observation");
-                    }
-                    *slot = Some(Replaying {
-                        stored,
-                        cycles: 0,
-                        reward: 0.0,
-                    });
-                }
-                let action = slot
-                    .as_ref()
-                    .unwrap()
-                    .stored
-                    .as_ref()
-                    .map_or(&state.held[i][a].action[..], |t| &t.action[..]);
-                pairs[i][a].copy_from_slice(action);
+                let t = queues[i][a]
+                    .pop_front()
+                    .expect("a stored transition for each active cycle");
+                assert_eq!(
+                    t.obs,
+                    env.observation(sides[a])[..dim].to_vec(),
+                    "observation, env {i} arm {a}"
+                );
+                pairs[i][a].copy_from_slice(&t.action);
+                current[i][a] = Some(t);
             }
         }
         let results: Vec<_> = venv
@@ -477,24 +339,14 @@ fn replay_matches_the_environment(config: &TrainConfig, name: &str) -> Replayed 
         for (i, r) in results.iter().enumerate() {
             for (a, side) in sides.into_iter().enumerate() {
                 let step = r.arm(side);
-                if !step.active {
-                    // The decision taken for an arm that is done is never stored.
-                    current[i][a] = None;
+                let Some(t) = current[i][a].take() else {
+                    assert!(!step.active, "a waiting arm stays inactive");
                     covered.waiting += 1;
                     continue;
-                }
+                };
+                assert!(step.active);
                 covered.held += usize::from(step.held);
-                let d = current[i][a].as_mut().unwrap();
-                d.cycles += 1;
-                d.reward += step.reward;
-                if d.cycles < k && !step.terminated && !step.truncated && !r.round_ended {
-                    continue;
-                }
-                let t = d
-                    .stored
-                    .as_ref()
-                    .expect("a transition stored for each ended decision");
-                assert_eq!(t.reward, d.reward, "summed reward, env {i} arm {a}");
+                assert_eq!(t.reward, step.reward, "reward, env {i} arm {a}");
                 assert_eq!(
                     t.next_obs,
                     step.observation[..dim].to_vec(),
@@ -504,89 +356,24 @@ fn replay_matches_the_environment(config: &TrainConfig, name: &str) -> Replayed 
                     (t.terminated, t.truncated),
                     (step.terminated, step.truncated)
                 );
-                if d.cycles == k {
-                    covered.full += 1;
-                } else {
-                    covered.short += 1;
-                }
+                covered.stored += 1;
                 covered.terminated += usize::from(t.terminated);
                 covered.truncated += usize::from(t.truncated);
-                current[i][a] = None;
             }
         }
     }
-    for i in 0..n {
-        for a in 0..2 {
-            assert!(
-                queues[i][a].is_empty(),
-                "transitions left over, env {i} arm {a}"
-            );
-            let held = &state.held[i][a];
-            match &current[i][a] {
-                Some(Replaying {
-                    stored: None,
-                    cycles,
-                    reward,
-                }) => {
-                    assert_eq!((*cycles, *reward), (held.cycles, held.reward));
-                    assert!(*cycles < k);
-                }
-                None => assert_eq!(held.cycles, 0),
-                Some(_) => panic!("a stored transition did not end, env {i} arm {a}"),
-            }
+    for (i, q) in queues.iter().enumerate() {
+        for (a, q) in q.iter().enumerate() {
+            assert!(q.is_empty(), "transitions left over, env {i} arm {a}");
         }
     }
     assert_eq!(
-        (covered.full + covered.short) as u64,
+        covered.stored as u64,
         state.transitions[0] + state.transitions[1],
         "every transition replayed"
     );
     std::fs::remove_dir_all(&dir).unwrap();
     covered
-}
-
-#[test]
-fn guided_rounds_reach_targets_but_leave_the_curriculum_and_the_rates_alone() {
-    // Every round guided, long enough for the guide to arrive: successes appear in rounds.csv,
-    // yet the curriculum stays at its start and the policies' success rate has no rounds.
-    let mut config = smoke();
-    config.env.max_steps = 1000;
-    config.train.total_steps = 1200;
-    config.train.warmup_steps = 1200;
-    config.train.log_every = 1200;
-    config.train.checkpoint_every = 1200;
-    config.train.guide = GuideConfig {
-        share: 1.0,
-        until_step: 1_000_000,
-        noise: 0.1,
-    };
-    let dir = fresh_dir("guided");
-    let summary = train(
-        &config,
-        &options(&dir, false),
-        &mut dual_arm_sac::train::NoHooks,
-    )
-    .unwrap();
-    let rounds = std::fs::read_to_string(dir.join("rounds.csv")).unwrap();
-    let rows: Vec<Vec<&str>> = rounds
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').collect())
-        .collect();
-    assert!(rows.iter().all(|r| r[16] == "1"), "every round guided");
-    let successes = rows.iter().filter(|r| r[3] == "1").count();
-    assert!(
-        successes >= 2,
-        "{successes} of {} guided rounds reached",
-        rows.len()
-    );
-    let (_, state) = checkpoint::load(&dir.join("checkpoint"), &config.sac).unwrap();
-    assert_eq!(
-        state.curriculum,
-        dual_arm_env::curriculum::Curriculum::new(config.env.curriculum)
-    );
-    assert_eq!(summary.last.recent.rounds, 0);
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// Turns one value-network weight of the right agent into NaN at a given step.

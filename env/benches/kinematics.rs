@@ -1,18 +1,11 @@
 //! Criterion benches of one arm's kinematics: `fk/arm` (ArmModel::fk) and `ik/solve`
-//! (ArmModel::ik with the arm angle), on the shipped robot over a fixed set of in-limit poses;
-//! and `line_blocked` (DualArmEnv::line_blocked, what `residual_scale_blocked` costs per arm and
-//! cycle while the other arm is parked) over whole start → goal lines of Table 5 tasks.
+//! (ArmModel::ik with the arm angle), on the shipped robot over a fixed set of in-limit poses.
 
 use std::hint::black_box;
 use std::path::Path;
-use std::sync::Arc;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use dual_arm_env::config::EnvConfig;
-use dual_arm_env::env::DualArmEnv;
-use dual_arm_env::planners::sample_tasks;
-use dual_arm_env::task::TaskSampler;
-use dual_arm_env::{ArmSide, DualArmRobot};
+use dual_arm_env::DualArmRobot;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -51,30 +44,6 @@ fn kinematics(c: &mut Criterion) {
                 black_box(*phi),
                 &configurations[(i + 1) & 255],
             ))
-        })
-    });
-
-    let robot = Arc::new(robot);
-    let config = EnvConfig::default();
-    let sampler = TaskSampler {
-        scenario: config.scenario,
-        limits_m: config.collision_limits.as_array(),
-        collision_prone_half_width_m: config.collision_prone_half_width_m,
-    };
-    let tasks = sample_tasks(&robot, &sampler, 1.0, 32, 0).expect("tasks");
-    let envs: Vec<DualArmEnv> = tasks
-        .iter()
-        .map(|t| {
-            let mut env = DualArmEnv::new(Arc::clone(&robot), &config, 0, 1.0).expect("env");
-            env.start_round(*t);
-            env
-        })
-        .collect();
-    let mut i = 0;
-    c.bench_function("line_blocked", |b| {
-        b.iter(|| {
-            i = (i + 1) % envs.len();
-            black_box(envs[i].line_blocked(black_box(ArmSide::Right)))
         })
     });
 }

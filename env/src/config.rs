@@ -29,33 +29,6 @@ pub enum Parallelism {
     Never,
 }
 
-/// What a tool action is added to before the IK (`env.action_base`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ActionBase {
-    /// The action is the move (the paper).
-    #[default]
-    None,
-    /// Residual actions: the policy's action is added to the joint-linear step toward θ_tar
-    /// (clamped into the limits), written as a tool action, and the sum clipped to [-1, 1].
-    JointLinear,
-}
-
-/// The step an arm makes instead of a held residual step (`env.fallback_step`, with
-/// `env.base_fallback`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum FallbackStep {
-    /// The base's tool action through the IK, as a residual of zero. Near a singularity the IK's
-    /// solution can leave the joint limits, and the arm is then held after all.
-    #[default]
-    Tool,
-    /// The base's joint step itself (the joint-linear step, slowed as its tool action is): a
-    /// straight joint line between two in-limit configurations never leaves the limits and needs
-    /// no IK, so only self-collision can hold it.
-    Joint,
-}
-
 /// What the safety layer does with a step whose IK solution leaves a joint's limits
 /// (`env.joint_limit`); either way the cycle is a joint-limit event (−8).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -135,26 +108,15 @@ impl Default for ObservationGroups {
 pub struct RewardConfig {
     /// Keep the constant −1 of eq. 20 (default: true; off for the Table 8 ablation).
     pub constant_term: bool,
-    /// Keep R_ang of eq. 22, the term that pays for heading straight at the target (default:
-    /// true; not a Table 8 ablation: for testing what that incentive does on a robot whose
-    /// straight tool lines run into joint limits).
-    pub angle_term: bool,
     /// Reward of a cycle with any event, replacing R_d (default: −8).
     pub event_penalty: f64,
-    /// β of a penalty −β·mean(a²) on the policy's own clipped action, subtracted in every cycle,
-    /// event cycles included (default: 0, the paper). Not in the paper: with an action base it
-    /// keeps the residual small where it does not pay, and it is the one term whose action
-    /// gradient survives a hold (a held cycle's −8 is the same for every action).
-    pub action_penalty: f64,
 }
 
 impl Default for RewardConfig {
     fn default() -> Self {
         Self {
             constant_term: true,
-            angle_term: true,
             event_penalty: -8.0,
-            action_penalty: 0.0,
         }
     }
 }
@@ -296,41 +258,9 @@ pub struct EnvConfig {
     pub mode: SimMode,
     /// Parallel environments, each with its own seed and buffer (default: 4).
     pub num_envs: usize,
-    /// How many of the `num_envs` environments (the last ones) draw collision-prone tasks
-    /// instead of `scenario`'s (default: 0). A training switch: blocked lines, where the residual
-    /// has authority, are ~15 % of random rounds and most of the collision-prone ones.
-    pub collision_prone_envs: usize,
     /// Threads for the environments: auto, always or never (default: auto). Results are the same
     /// either way; only the speed differs.
     pub parallel: Parallelism,
-    /// What tool actions are added to: `none` (the paper) or `joint-linear` (residual actions on
-    /// the joint-space baseline's step toward θ_tar) (default: none).
-    pub action_base: ActionBase,
-    /// With an action base: the policy's action is scaled by this before it is added, so that a
-    /// residual can correct the base but not drown it (default: 1).
-    pub residual_scale: f64,
-    /// With an action base: the residual scale where the arm is close to a collision, reached
-    /// linearly from `residual_scale` as the arm's smallest clearance to the other arm (distance
-    /// minus its Table 4 limit, over its 9 arm–arm pairs) falls from `residual_near_m` to 0
-    /// (default: none, the scale is `residual_scale` everywhere). Far from the other arm the base
-    /// needs little correction; next to it a 10 % residual cannot steer around it.
-    pub residual_scale_near: Option<f64>,
-    /// Clearance (m) below which `residual_scale_near` starts to take over (default: 0.1).
-    pub residual_near_m: f64,
-    /// With an action base: the residual scale of an arm whose straight joint line to its goal
-    /// (the base's line from where it is now) passes through the other arm once that one has
-    /// reached and holds its pose (default: none). Most of the base's failures are such lines;
-    /// the base alone cannot get past, so the residual gets the authority to find a way around,
-    /// and loses it again as soon as the line from where it got to is free.
-    pub residual_scale_blocked: Option<f64>,
-    /// With an action base: where the safety layer would hold a residual step (reach, joint limit,
-    /// self-collision), the arm makes the base's own step instead if that passes; the events are
-    /// still reported and penalised (default: false). A held state does not change, so a
-    /// deterministic policy held once is held for good; the fallback keeps the arm moving.
-    pub base_fallback: bool,
-    /// With `base_fallback`: which base step replaces a held one, `tool` or `joint` (default:
-    /// tool, what runs before this key existed used).
-    pub fallback_step: FallbackStep,
     /// Observation groups switched on (default: all).
     pub observation: ObservationGroups,
     /// Reward switches (default: paper).
@@ -358,15 +288,7 @@ impl Default for EnvConfig {
             scenario: Scenario::Random,
             mode: SimMode::Kinematic,
             num_envs: 4,
-            collision_prone_envs: 0,
             parallel: Parallelism::Auto,
-            action_base: ActionBase::None,
-            residual_scale: 1.0,
-            residual_scale_near: None,
-            residual_near_m: 0.1,
-            residual_scale_blocked: None,
-            base_fallback: false,
-            fallback_step: FallbackStep::Tool,
             observation: ObservationGroups::default(),
             reward: RewardConfig::default(),
             curriculum: CurriculumConfig::default(),
@@ -409,22 +331,6 @@ fn positive(key: &str, v: f64) -> Result<(), ConfigValueError> {
     check(v.is_finite() && v > 0.0, key, v, "must be finite and > 0")
 }
 
-/// An optional residual scale: in (0, 1], and only with an action base to scale against.
-fn residual_scale_option(
-    key: &str,
-    value: Option<f64>,
-    base: ActionBase,
-) -> Result<(), ConfigValueError> {
-    let Some(v) = value else { return Ok(()) };
-    check(v > 0.0 && v <= 1.0, key, v, "must be in (0, 1]")?;
-    check(
-        base != ActionBase::None,
-        key,
-        v,
-        "needs an action base (action_base = \"joint-linear\")",
-    )
-}
-
 impl EnvConfig {
     /// Checks every range; the error names the key and value.
     pub fn validate(&self) -> Result<(), ConfigValueError> {
@@ -442,35 +348,6 @@ impl EnvConfig {
             )?;
         }
         check(
-            self.residual_scale > 0.0 && self.residual_scale <= 1.0,
-            "residual_scale",
-            self.residual_scale,
-            "must be in (0, 1]",
-        )?;
-        residual_scale_option(
-            "residual_scale_near",
-            self.residual_scale_near,
-            self.action_base,
-        )?;
-        positive("residual_near_m", self.residual_near_m)?;
-        residual_scale_option(
-            "residual_scale_blocked",
-            self.residual_scale_blocked,
-            self.action_base,
-        )?;
-        check(
-            !self.base_fallback || self.action_base != ActionBase::None,
-            "base_fallback",
-            self.base_fallback,
-            "needs an action base (action_base = \"joint-linear\")",
-        )?;
-        check(
-            self.base_fallback || self.fallback_step == FallbackStep::default(),
-            "fallback_step",
-            format!("{:?}", self.fallback_step).to_lowercase(),
-            "has no effect without base_fallback = true",
-        )?;
-        check(
             self.max_steps >= 1,
             "max_steps",
             self.max_steps,
@@ -482,22 +359,10 @@ impl EnvConfig {
         )?;
         check(self.num_envs >= 1, "num_envs", self.num_envs, "must be ≥ 1")?;
         check(
-            self.collision_prone_envs <= self.num_envs,
-            "collision_prone_envs",
-            self.collision_prone_envs,
-            "must be ≤ num_envs",
-        )?;
-        check(
             self.reward.event_penalty.is_finite(),
             "reward.event_penalty",
             self.reward.event_penalty,
             "must be finite",
-        )?;
-        check(
-            self.reward.action_penalty.is_finite() && self.reward.action_penalty >= 0.0,
-            "reward.action_penalty",
-            self.reward.action_penalty,
-            "must be finite and ≥ 0",
         )?;
         let c = &self.curriculum;
         positive("curriculum.pos_tolerance_start_m", c.pos_tolerance_start_m)?;

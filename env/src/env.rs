@@ -2,8 +2,9 @@
 //! layer of SPEC §5 between the actions and the joints.
 //!
 //! Per cycle and arm: action → desired tool pose and arm angle → IK → checks in order *reach*
-//! (no IK solution, or R_lim > 1: hold), *joint limit* (solution outside the limits: hold),
-//! *singularity* (a joint faster than the speed limit: the move is clamped), then *self-collision*
+//! (no IK solution, or R_lim > 1: hold), *joint limit* (solution outside the limits: hold, or
+//! clamp the joints to their limits), *singularity* (a weighted joint step above the limit: the
+//! whole step is shortened), then *self-collision*
 //! on the clamped configurations of both arms (every arm with a moving link in a colliding pair
 //! holds). A cycle with any event earns the event penalty instead of R_d. Events never end a round.
 //! Planners that command joints go through [`DualArmEnv::step_joints`]: the same layer without
@@ -17,13 +18,12 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::collision::{CollisionHits, PairDistances, collision_indices};
-use crate::config::{ActionBase, EnvConfig, FallbackStep, JointLimitResponse, Scenario, SimMode};
+use crate::config::{EnvConfig, JointLimitResponse, Scenario, SimMode};
 use crate::curriculum::Curriculum;
 use crate::hindsight::{HindsightGoal, ToolPose};
 use crate::kinematics::ArmFk;
 use crate::observation::{FULL_OBS_DIM, ObsInput, ObservationSpec};
-use crate::planners::{BaseStep, base_step, guide_goal};
-use crate::reward::{DenseReward, action_penalty, dense_reward, quat_distance};
+use crate::reward::{DenseReward, dense_reward, quat_distance};
 use crate::robot::{ArmModel, ArmSide, DualArmRobot};
 use crate::task::{Task, TaskError, TaskSampler, arm_capsules};
 use crate::world::{DynamicWorld, WorldError};
@@ -257,36 +257,6 @@ pub fn target_joints_phi0(
     arm.ik(target_tool, 0.0, near_rad).unwrap_or(*near_rad)
 }
 
-/// Goal joints for a target known only as a pose (deployment), for the action base: θ at φ = 0
-/// where it lies within the joint limits, else the in-limit IK solution nearest `near_rad` over a
-/// 5° grid of arm angles, else θ at φ = 0 anyway (the base then stops at a limit). Allocates
-/// nothing.
-pub fn in_limit_target_joints(
-    arm: &ArmModel,
-    target_tool: &Isometry3<f64>,
-    near_rad: &[f64; 7],
-) -> [f64; 7] {
-    let phi0 = target_joints_phi0(arm, target_tool, near_rad);
-    if arm.within_limits(&phi0) {
-        return phi0;
-    }
-    let mut best: Option<([f64; 7], f64)> = None;
-    for k in 0..72 {
-        let phi = -std::f64::consts::PI + f64::from(k) * std::f64::consts::PI / 36.0;
-        let Ok(q) = arm.ik(target_tool, phi, near_rad) else {
-            continue;
-        };
-        if !arm.within_limits(&q) {
-            continue;
-        }
-        let d: f64 = (0..7).map(|i| (q[i] - near_rad[i]).powi(2)).sum();
-        if best.is_none_or(|(_, bd)| d < bd) {
-            best = Some((q, d));
-        }
-    }
-    best.map_or(phi0, |(q, _)| q)
-}
-
 /// One arm as measured on a robot, with its target: the input of
 /// [`DualArmEnv::set_measured_state`] (deployment, where no task is drawn).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -297,9 +267,6 @@ pub struct MeasuredArm {
     pub target_tool: Isometry3<f64>,
     /// θ_tar (rad), e.g. from [`target_joints_phi0`].
     pub target_joints_phi0: [f64; 7],
-    /// Target joints (rad) the action base heads for where θ_tar is out of the limits: a known
-    /// target configuration, or [`in_limit_target_joints`].
-    pub target_joints_rad: [f64; 7],
 }
 
 /// One arm's part of an [`EnvSnapshot`].
@@ -360,17 +327,9 @@ pub struct DualArmEnv {
     held: [bool; 2],
     world: Option<DynamicWorld>,
     tracking_error_rad: f64,
-    /// Each arm's smallest clearance (m) to the other arm at the current configuration: distance
-    /// minus limit over its 9 arm–arm pairs (Eq. 15's c = 1 − clearance), for
-    /// `residual_scale_near`.
-    clearance_m: [f64; 2],
 }
 
 const SIDES: [ArmSide; 2] = [ArmSide::Right, ArmSide::Left];
-
-/// Spacing of the points checked along a joint line ([`DualArmEnv::line_blocked`]): about 3 cm
-/// of travel at the tool for a 0.6 m lever, well below the 10–16 cm collision limits.
-const LINE_CHECK_STEP_RAD: f64 = 0.05;
 
 fn index(side: ArmSide) -> usize {
     match side {
@@ -427,7 +386,6 @@ impl DualArmEnv {
             held: [false; 2],
             world,
             tracking_error_rad: 0.0,
-            clearance_m: [f64::INFINITY; 2],
         };
         env.start_round(task);
         Ok(env)
@@ -597,100 +555,6 @@ impl DualArmEnv {
         self.robot.arm(side)
     }
 
-    /// Action → desired pose → IK, then the reach, joint-limit and singularity checks. With an
-    /// action base the policy's action is a residual on the base's step; with `base_fallback` a
-    /// residual step the safety layer holds (reach, joint limit) is replaced by the base's own
-    /// step, the events still reported.
-    fn propose(&self, side: ArmSide, action: &[f32; 8]) -> Proposal {
-        let c = &self.config;
-        let (base, scale) = match c.action_base {
-            ActionBase::None => return self.propose_tool(side, &action.map(f64::from)),
-            ActionBase::JointLinear => (base_step(self, side), self.residual_scale(side)),
-        };
-        // The policy's own action is clipped first (as without a base), then scaled and added.
-        let a: [f64; 8] = std::array::from_fn(|k| {
-            (f64::from(action[k]).clamp(-1.0, 1.0) * scale + f64::from(base.action[k]))
-                .clamp(-1.0, 1.0)
-        });
-        let corrected = self.propose_tool(side, &a);
-        if !c.base_fallback || corrected.moves {
-            return corrected;
-        }
-        let fallback = self.base_proposal(side, &base);
-        if !fallback.moves {
-            return corrected;
-        }
-        let mut events = corrected.events;
-        events.merge(&fallback.events);
-        Proposal { events, ..fallback }
-    }
-
-    /// The residual's scale for one arm: `residual_scale_blocked` while the other arm has reached
-    /// and this arm's line is blocked ([`Self::line_blocked`]); otherwise `residual_scale`,
-    /// growing linearly to `residual_scale_near` as the arm's clearance to the other arm falls
-    /// from `residual_near_m` to 0.
-    pub fn residual_scale(&self, side: ArmSide) -> f64 {
-        let c = &self.config;
-        if let Some(blocked) = c.residual_scale_blocked
-            && self.arms[1 - index(side)].reached
-            && self.line_blocked(side)
-        {
-            return blocked;
-        }
-        let Some(near) = c.residual_scale_near else {
-            return c.residual_scale;
-        };
-        let closeness = (1.0 - self.clearance_m[index(side)] / c.residual_near_m).clamp(0.0, 1.0);
-        c.residual_scale + (near - c.residual_scale) * closeness
-    }
-
-    /// Whether the straight joint line from this arm's joints to the base's goal
-    /// ([`guide_goal`]) brings it into a collision with the body or with the other arm where that
-    /// one is now, checked every `LINE_CHECK_STEP_RAD` of the largest joint's travel.
-    pub fn line_blocked(&self, side: ArmSide) -> bool {
-        let (i, o) = (index(side), 1 - index(side));
-        let arm = self.arm_model(side);
-        let from = self.arms[i].joints;
-        let goal = guide_goal(self, side);
-        let travel = (0..7)
-            .map(|k| (goal[k] - from[k]).abs())
-            .fold(0.0, f64::max);
-        let samples = (travel / LINE_CHECK_STEP_RAD).ceil().max(1.0) as usize;
-        let other = arm_capsules(&self.arms[o].fk);
-        (1..=samples).any(|s| {
-            let t = s as f64 / samples as f64;
-            let q: [f64; 7] = std::array::from_fn(|k| from[k] + (goal[k] - from[k]) * t);
-            let mine = arm_capsules(&arm.fk(&q));
-            let d = match side {
-                ArmSide::Right => PairDistances::compute(&self.robot.body, &mine, &other),
-                ArmSide::Left => PairDistances::compute(&self.robot.body, &other, &mine),
-            };
-            let hits = CollisionHits::from_distances(&d, &self.limits_m, &self.limits_m);
-            match side {
-                ArmSide::Right => hits.right,
-                ArmSide::Left => hits.left,
-            }
-        })
-    }
-
-    /// The base's step alone, for the self-collision fallback (`None` without `base_fallback`).
-    fn propose_base(&self, side: ArmSide) -> Option<Proposal> {
-        let c = &self.config;
-        if !c.base_fallback || c.action_base == ActionBase::None {
-            return None;
-        }
-        Some(self.base_proposal(side, &base_step(self, side)))
-    }
-
-    /// The base's step by itself, as `env.fallback_step` says: its tool action through the IK or
-    /// its joints.
-    fn base_proposal(&self, side: ArmSide, base: &BaseStep) -> Proposal {
-        match self.config.fallback_step {
-            FallbackStep::Tool => self.propose_tool(side, &base.action.map(f64::from)),
-            FallbackStep::Joint => self.check_joints(side, base.joints),
-        }
-    }
-
     /// One clipped tool action → desired pose → IK → [`Self::check_joints`].
     fn propose_tool(&self, side: ArmSide, action: &[f64; 8]) -> Proposal {
         let arm = self.arm_model(side);
@@ -797,14 +661,9 @@ impl DualArmEnv {
                 return Err(EnvError::NonFiniteAction { side, action });
             }
         }
-        let beta = self.config.reward.action_penalty;
-        let penalties = actions.map(|a| action_penalty(beta, &a));
-        self.apply(
-            curriculum,
-            penalties,
-            |env, side| env.propose(side, &actions[index(side)]),
-            |env, side| env.propose_base(side),
-        )
+        self.apply(curriculum, |env, side| {
+            env.propose_tool(side, &actions[index(side)].map(f64::from))
+        })
     }
 
     /// Steps both arms one cycle to the given joint targets (rad), through the same safety layer,
@@ -825,24 +684,17 @@ impl DualArmEnv {
                 return Err(EnvError::NonFiniteJoints { side, joints });
             }
         }
-        self.apply(
-            curriculum,
-            [0.0; 2],
-            |env, side| env.check_joints(side, targets_rad[index(side)]),
-            |_, _| None,
-        )
+        self.apply(curriculum, |env, side| {
+            env.check_joints(side, targets_rad[index(side)])
+        })
     }
 
     /// One cycle from the active arms' proposals: self-collision, the move (or the rapier
-    /// tracking), rewards, termination and the new observations. `action_penalties` are
-    /// subtracted from each arm's reward, event or not. `fallback` is the move an arm makes
-    /// instead when its proposal collides (the base's step; `None`: it holds).
+    /// tracking), rewards, termination and the new observations.
     fn apply(
         &mut self,
         curriculum: &Curriculum,
-        action_penalties: [f64; 2],
         propose: impl Fn(&Self, ArmSide) -> Proposal,
-        fallback: impl Fn(&Self, ArmSide) -> Option<Proposal>,
     ) -> Result<StepResult, EnvError> {
         let active = [!self.arms[0].reached, !self.arms[1].reached];
         let mut proposals = [Proposal {
@@ -859,9 +711,8 @@ impl DualArmEnv {
         }
 
         // Self-collision on the clamped configurations; holding one arm can expose a collision of
-        // the other with the held pose, so repeat until no moving arm is in a colliding pair.
-        // Each arm goes at most proposal → fallback → hold, so this ends within five passes.
-        let mut fell_back = [false; 2];
+        // the other with the held pose, so repeat until no moving arm is in a colliding pair
+        // (each arm is held at most once: at most three passes).
         loop {
             let fk_r = self.robot.right.fk(&proposals[0].joints);
             let fk_l = self.robot.left.fk(&proposals[1].joints);
@@ -875,22 +726,10 @@ impl DualArmEnv {
                 changed = true;
                 let mut events = proposals[i].events;
                 events.self_collision = true;
-                let alternative = if fell_back[i] {
-                    None
-                } else {
-                    fell_back[i] = true;
-                    fallback(self, SIDES[i]).filter(|p| p.moves && p.joints != proposals[i].joints)
-                };
-                proposals[i] = match alternative {
-                    Some(p) => {
-                        events.merge(&p.events);
-                        Proposal { events, ..p }
-                    }
-                    None => Proposal {
-                        joints: self.arms[i].joints,
-                        moves: false,
-                        events,
-                    },
+                proposals[i] = Proposal {
+                    joints: self.arms[i].joints,
+                    moves: false,
+                    events,
                 };
             }
             if !changed {
@@ -940,12 +779,11 @@ impl DualArmEnv {
                 &s.target_quat,
                 &self.config.reward,
             );
-            let base = if proposals[i].events.any() {
+            rewards[i] = if proposals[i].events.any() {
                 self.config.reward.event_penalty
             } else {
                 dense[i].total
-            };
-            rewards[i] = (base - action_penalties[i]) as f32;
+            } as f32;
             if active[i] && s.within_tolerances(curriculum) {
                 terminated[i] = true;
             }
@@ -1013,8 +851,7 @@ impl DualArmEnv {
             let t = &m.target_tool;
             let finite = t.translation.vector.iter().all(|v| v.is_finite())
                 && t.rotation.coords.iter().all(|v| v.is_finite())
-                && m.target_joints_phi0.iter().all(|v| v.is_finite())
-                && m.target_joints_rad.iter().all(|v| v.is_finite());
+                && m.target_joints_phi0.iter().all(|v| v.is_finite());
             if !finite {
                 return Err(EnvError::NonFiniteTarget { side });
             }
@@ -1036,7 +873,8 @@ impl DualArmEnv {
             s.target_tool = m.target_tool;
             s.target_quat = continuous_sign(quat_array(&m.target_tool.rotation), None);
             s.target_joints_phi0 = m.target_joints_phi0;
-            s.target_joints = m.target_joints_rad;
+            // No target joints are drawn in deployment: θ_tar stands in for them.
+            s.target_joints = m.target_joints_phi0;
             s.reached = s.within_tolerances(curriculum);
             reached[i] = s.reached;
         }
@@ -1056,15 +894,6 @@ impl DualArmEnv {
         let d = self.distances(&self.arms[0].fk, &self.arms[1].fk);
         let per_arm = [d.for_right(), d.for_left()];
         let c = per_arm.map(|d| collision_indices(&d, &self.limits_m));
-        // Arm–arm pairs only (slots 2..5 of each link's row): an upper arm always sits a few
-        // centimetres above its limit to the body, which would keep the gate open everywhere.
-        let clearance = |d: [f64; 15]| {
-            (0..15)
-                .filter(|k| k % 5 >= 2)
-                .map(|k| d[k] - self.limits_m[k])
-                .fold(f64::INFINITY, f64::min)
-        };
-        self.clearance_m = per_arm.map(clearance);
         for side in SIDES {
             let i = index(side);
             let arm = self.robot.arm(side);

@@ -10,7 +10,7 @@ use crate::config::EnvConfig;
 use crate::curriculum::Curriculum;
 use crate::env::target_joints_phi0;
 use crate::observation::{GoalInput, ObservationSpec};
-use crate::reward::{action_penalty, dense_reward, quat_distance};
+use crate::reward::{dense_reward, quat_distance};
 use crate::robot::ArmModel;
 
 /// A tool pose as the environment observes it: position (m) and quaternion [w, x, y, z] with the
@@ -85,7 +85,6 @@ pub fn relabel(
     config: &EnvConfig,
     curriculum: &Curriculum,
     poses: &ArmTransitionPoses,
-    action: &[f32; 8],
     goal: &HindsightGoal,
     obs: &mut [f32],
     next_obs: &mut [f32],
@@ -104,7 +103,7 @@ pub fn relabel(
     };
     spec.write_goal(&goal_input(&poses.before), obs);
     spec.write_goal(&goal_input(&poses.after), next_obs);
-    let base = if poses.event {
+    let reward = if poses.event {
         config.reward.event_penalty
     } else {
         dense_reward(
@@ -116,8 +115,7 @@ pub fn relabel(
             &config.reward,
         )
         .total
-    };
-    let reward = (base - action_penalty(config.reward.action_penalty, action)) as f32;
+    } as f32;
     let reached = (goal.pose.vector() - poses.after.vector()).norm() < curriculum.pos_tolerance_m
         && quat_distance(&poses.after.quat, &goal.pose.quat) < curriculum.quat_tolerance;
     (reward, reached)

@@ -55,7 +55,7 @@ pub fn quat_distance(q: &[f64; 4], q_tar: &[f64; 4]) -> f64 {
     quat_norm_diff(q, q_tar, 1.0).min(quat_norm_diff(q, q_tar, -1.0))
 }
 
-/// Eqs. 20–24 for one arm after one cycle, with the terms `terms` switches on (R_ang, the −1).
+/// Eqs. 20–24 for one arm after one cycle, with the constant −1 as `terms` says.
 pub fn dense_reward(
     p_prev: &Vector3<f64>,
     p: &Vector3<f64>,
@@ -65,11 +65,7 @@ pub fn dense_reward(
     terms: &RewardConfig,
 ) -> DenseReward {
     let r_pos = -(p_tar - p).norm();
-    let r_ang = if terms.angle_term {
-        -(r_pos * cos_theta_v(p_prev, p, p_tar) + r_pos) / 2.0
-    } else {
-        0.0
-    };
+    let r_ang = -(r_pos * cos_theta_v(p_prev, p, p_tar) + r_pos) / 2.0;
     let r_quat = orientation_reward(q, q_tar);
     let constant = if terms.constant_term { -1.0 } else { 0.0 };
     DenseReward {
@@ -78,15 +74,6 @@ pub fn dense_reward(
         r_quat,
         total: r_pos + r_ang + r_quat + constant,
     }
-}
-
-/// The action penalty β·mean(clip(a)²) of `[env.reward] action_penalty` (0 when β = 0).
-pub fn action_penalty(beta: f64, action: &[f32; 8]) -> f64 {
-    let sum: f64 = action
-        .iter()
-        .map(|v| f64::from(v.clamp(-1.0, 1.0)).powi(2))
-        .sum();
-    beta * sum / action.len() as f64
 }
 
 #[cfg(test)]

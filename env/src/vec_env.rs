@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use crate::config::{EnvConfig, Parallelism, Scenario, SimMode};
+use crate::config::{EnvConfig, Parallelism, SimMode};
 use crate::curriculum::Curriculum;
 use crate::env::{DualArmEnv, EnvError, StepResult};
 use crate::robot::DualArmRobot;
@@ -28,23 +28,18 @@ pub struct VecEnv {
     curriculum: Curriculum,
     results: Vec<Option<StepResult>>,
     parallel: bool,
-    /// Whether each environment's successful rounds advance the curriculum.
-    advances: Vec<bool>,
 }
 
 impl VecEnv {
     /// `config.num_envs` environments seeded from `seed`.
     pub fn new(robot: Arc<DualArmRobot>, config: &EnvConfig, seed: u64) -> Result<Self, EnvError> {
         let curriculum = Curriculum::new(config.curriculum);
-        let mut prone = config.clone();
-        prone.scenario = Scenario::CollisionProne;
-        let first_prone = config.num_envs - config.collision_prone_envs.min(config.num_envs);
         let envs = (0..config.num_envs)
             .into_par_iter()
             .map(|i| {
                 DualArmEnv::new(
                     Arc::clone(&robot),
-                    if i >= first_prone { &prone } else { config },
+                    config,
                     env_seed(seed, i),
                     curriculum.range,
                 )
@@ -56,13 +51,11 @@ impl VecEnv {
             Parallelism::Always => true,
             Parallelism::Never => false,
         };
-        let advances = vec![true; envs.len()];
         Ok(Self {
             envs,
             curriculum,
             results,
             parallel,
-            advances,
         })
     }
 
@@ -79,12 +72,6 @@ impl VecEnv {
     /// Whether `step` spreads the environments over rayon's threads.
     pub fn is_parallel(&self) -> bool {
         self.parallel
-    }
-
-    /// Whether environment `env`'s successful rounds advance the shared curriculum (default: all
-    /// do; the trainer excludes rounds driven by its guide rather than the policies).
-    pub fn set_advances_curriculum(&mut self, env: usize, advances: bool) {
-        self.advances[env] = advances;
     }
 
     /// The environments.
@@ -139,8 +126,8 @@ impl VecEnv {
                 .zip(actions.iter())
                 .try_for_each(step_one)?;
         }
-        for (r, advances) in self.results.iter().zip(&self.advances) {
-            if *advances && r.as_ref().is_some_and(|r| r.round_succeeded) {
+        for r in self.results.iter().flatten() {
+            if r.round_succeeded {
                 self.curriculum.advance();
             }
         }

@@ -7,9 +7,7 @@ use std::sync::Arc;
 
 use dual_arm_env::config::EnvConfig;
 use dual_arm_env::curriculum::Curriculum;
-use dual_arm_env::env::{
-    DualArmEnv, EnvError, MeasuredArm, in_limit_target_joints, target_joints_phi0,
-};
+use dual_arm_env::env::{DualArmEnv, EnvError, MeasuredArm, target_joints_phi0};
 use dual_arm_env::{ArmSide, DualArmRobot};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -37,7 +35,6 @@ fn measured(env: &DualArmEnv) -> [MeasuredArm; 2] {
             joints_rad: *env.joints(side),
             target_tool: env.target_tool(side),
             target_joints_phi0: snap.arms[i].target_joints_phi0,
-            target_joints_rad: snap.arms[i].target_joints.expect("snapshots carry them"),
         }
     })
 }
@@ -136,38 +133,4 @@ fn non_finite_input_is_refused_and_changes_nothing() {
         "{err}"
     );
     assert_eq!(env.snapshot(), before);
-}
-
-#[test]
-fn in_limit_target_joints_solve_the_target_within_the_limits() {
-    // Targets of random in-limit configurations: the goal found from the pose alone lies within
-    // the limits and reaches the same tool pose, also where θ at φ = 0 is out of the limits.
-    let robot = robot();
-    let mut rng = ChaCha8Rng::seed_from_u64(21);
-    let mut searched = 0;
-    for side in SIDES {
-        let arm = robot.arm(side);
-        let lim = arm.limits();
-        for _ in 0..300 {
-            let q: [f64; 7] = std::array::from_fn(|k| {
-                let (lo, hi) = (lim.lower_rad[k], lim.upper_rad[k]);
-                lo + (hi - lo) * rng.random_range(0.05..0.95)
-            });
-            let target = arm.fk(&q).tool;
-            let near: [f64; 7] = std::array::from_fn(|k| q[k] + rng.random_range(-0.3..0.3));
-            let phi0 = target_joints_phi0(arm, &target, &near);
-            let goal = in_limit_target_joints(arm, &target, &near);
-            if !arm.within_limits(&phi0) {
-                searched += 1;
-            }
-            assert!(arm.within_limits(&goal), "{goal:?}");
-            let tool = arm.fk(&goal).tool;
-            assert!((tool.translation.vector - target.translation.vector).norm() < 1e-9);
-            assert!(tool.rotation.angle_to(&target.rotation) < 1e-9);
-        }
-    }
-    assert!(
-        searched > 20,
-        "{searched} targets needed the arm-angle search"
-    );
 }

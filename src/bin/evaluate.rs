@@ -16,8 +16,6 @@ enum PlannerArg {
     WorkspaceLinear,
     WorkspaceLinearHeld,
     RrtConnect,
-    JointLinearTool,
-    SacBase,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -68,8 +66,8 @@ struct Args {
     /// Tasks per scenario and planner drawn as trajectory pictures.
     #[arg(long, default_value_t = 2)]
     plot_tasks: usize,
-    /// `sac` and `sac-base`: probability that an arm the safety layer held in its last cycle
-    /// acts uniformly at random (0 = off).
+    /// Planners that issue tool actions (sac, workspace-linear, workspace-linear-held): probability that an arm the
+    /// safety layer held in its last cycle acts uniformly at random (0 = off).
     #[arg(long, default_value_t = 0.0)]
     held_escape: f64,
 }
@@ -91,8 +89,6 @@ fn run() -> Result<()> {
             PlannerArg::WorkspaceLinear => PlannerKind::WorkspaceLinear,
             PlannerArg::WorkspaceLinearHeld => PlannerKind::WorkspaceLinearHeld,
             PlannerArg::RrtConnect => PlannerKind::RrtConnect,
-            PlannerArg::JointLinearTool => PlannerKind::JointLinearTool,
-            PlannerArg::SacBase => PlannerKind::SacBase,
         };
         if !planners.contains(&kind) {
             planners.push(kind);

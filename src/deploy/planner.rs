@@ -28,9 +28,7 @@ use std::sync::Arc;
 
 use dual_arm_env::config::{EnvConfig, SimMode};
 use dual_arm_env::curriculum::Curriculum;
-use dual_arm_env::env::{
-    DualArmEnv, Events, MeasuredArm, in_limit_target_joints, target_joints_phi0,
-};
+use dual_arm_env::env::{DualArmEnv, Events, MeasuredArm, target_joints_phi0};
 use dual_arm_env::observation::{FULL_OBS_DIM, ObservationSpec};
 use dual_arm_env::{ArmSide, DualArmRobot};
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
@@ -53,8 +51,7 @@ pub struct ToolTarget {
     /// Tool orientation as a unit quaternion [w, x, y, z] (norm within 1e-3 of 1; normalised).
     pub quat_wxyz: [f64; 4],
     /// Joints near which θ_tar is chosen (see the module doc); `None`: the measured joints when
-    /// this target first appears. If they solve the target pose (a known target configuration),
-    /// a bundle with an action base also heads for them where θ_tar is out of the limits.
+    /// this target first appears.
     pub near_joints_rad: Option<[f64; 7]>,
 }
 
@@ -125,8 +122,6 @@ struct TargetCache {
     given: ToolTarget,
     pose: Isometry3<f64>,
     theta_tar: [f64; 7],
-    /// Where an action base heads when θ_tar is out of the limits.
-    goal_joints: [f64; 7],
 }
 
 /// The learned dual-arm planner of a bundle.
@@ -426,7 +421,6 @@ impl Planner {
             joints_rad: *joints_right,
             target_tool: Isometry3::identity(),
             target_joints_phi0: [0.0; 7],
-            target_joints_rad: [0.0; 7],
         }; 2];
         let mut caches = self.targets;
         for (i, side) in SIDES.into_iter().enumerate() {
@@ -443,24 +437,10 @@ impl Planner {
                     let arm = self.env.robot().arm(side);
                     let near = given.near_joints_rad.unwrap_or(*joints[i]);
                     let theta_tar = target_joints_phi0(arm, &pose, &near);
-                    // A hint that is itself a solution of the target (a known target
-                    // configuration, as training's drawn joints) is the base's goal; otherwise
-                    // an in-limit IK solution is searched for.
-                    let hint_solves = given.near_joints_rad.is_some_and(|q| {
-                        let tool = arm.fk(&q).tool;
-                        (tool.translation.vector - pose.translation.vector).norm() < 1e-6
-                            && tool.rotation.angle_to(&pose.rotation) < 1e-6
-                    });
-                    let goal_joints = if hint_solves {
-                        near
-                    } else {
-                        in_limit_target_joints(arm, &pose, &near)
-                    };
                     TargetCache {
                         given,
                         pose,
                         theta_tar,
-                        goal_joints,
                     }
                 }
             };
@@ -469,7 +449,6 @@ impl Planner {
                 joints_rad: *joints[i],
                 target_tool: cache.pose,
                 target_joints_phi0: cache.theta_tar,
-                target_joints_rad: cache.goal_joints,
             };
         }
         let held = self

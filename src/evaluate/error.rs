@@ -20,11 +20,6 @@ pub enum EvalError {
     /// `sac` was asked for without `--checkpoint`.
     #[error("planner sac needs a checkpoint (--checkpoint RUN_DIR)")]
     MissingCheckpoint,
-    /// `sac-base` was asked for with a config that has no action base.
-    #[error(
-        "planner sac-base needs a config with an action base (env.action_base = \"joint-linear\")"
-    )]
-    NoActionBase,
     /// `--held-escape` outside [0, 1].
     #[error("--held-escape {0}: a probability, must be in [0, 1]")]
     HeldEscape(f64),

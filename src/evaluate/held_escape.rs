@@ -1,8 +1,8 @@
 //! `--held-escape p`: an arm that the safety layer held in its last cycle
 //! ([`DualArmEnv::held`]) acts uniformly at random with probability p instead of taking the
-//! planner's action. A held state does not change, so a deterministic planner held once
+//! planner's action (planners that issue joint targets are left as they are). A held state does not change, so a deterministic planner held once
 //! repeats the rejected action for good; every random action still goes through the same
-//! safety layer (and the residual scale of the config), so it can only move the arm where a
+//! safety layer, so it can only move the arm where a
 //! step is allowed. Seeded per task, so results stay independent of the thread count.
 
 use dual_arm_env::ArmSide;

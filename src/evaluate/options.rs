@@ -19,23 +19,15 @@ pub enum PlannerKind {
     WorkspaceLinearHeld,
     /// RRT-Connect in the 14-D joint space, replayed at the joint speed limit.
     RrtConnect,
-    /// Joint-linear written as tool actions through the IK: the residual policies' base alone.
-    JointLinearTool,
-    /// The learned planner with zero residuals: the config's action base through the same
-    /// safety layer as `sac` (`base_fallback` and `fallback_step` included), i.e. what the
-    /// policies add to. Needs `env.action_base`.
-    SacBase,
 }
 
 impl PlannerKind {
     /// Every planner, in table order.
-    pub const ALL: [PlannerKind; 7] = [
+    pub const ALL: [PlannerKind; 5] = [
         PlannerKind::JointLinear,
-        PlannerKind::JointLinearTool,
         PlannerKind::WorkspaceLinear,
         PlannerKind::RrtConnect,
         PlannerKind::WorkspaceLinearHeld,
-        PlannerKind::SacBase,
         PlannerKind::Sac,
     ];
 
@@ -47,8 +39,6 @@ impl PlannerKind {
             PlannerKind::WorkspaceLinear => "workspace-linear",
             PlannerKind::WorkspaceLinearHeld => "workspace-linear-held",
             PlannerKind::RrtConnect => "rrt-connect",
-            PlannerKind::JointLinearTool => "joint-linear-tool",
-            PlannerKind::SacBase => "sac-base",
         }
     }
 
@@ -62,12 +52,6 @@ impl PlannerKind {
                 "Trajectory planning in workspace (φ held), workspace-linear-held"
             }
             PlannerKind::RrtConnect => "RRT-Connect (offline), rrt-connect",
-            PlannerKind::JointLinearTool => {
-                "Joint space as tool actions (residual base), joint-linear-tool"
-            }
-            PlannerKind::SacBase => {
-                "Residual base with the learned planner's safety layer, sac-base"
-            }
         }
     }
 }
@@ -97,15 +81,15 @@ pub struct EvalOptions {
     pub out_dir: PathBuf,
     /// Tasks per scenario and planner drawn as trajectory pictures (default: 2).
     pub plot_tasks: usize,
-    /// `sac` and `sac-base`: probability that an arm held in its last cycle acts uniformly at
-    /// random (default: 0, off; see `HeldEscape`).
+    /// Planners that issue tool actions (`sac`, `workspace-linear`, `workspace-linear-held`): probability that an arm
+    /// held in its last cycle acts uniformly at random (default: 0, off; see `HeldEscape`).
     pub held_escape: f64,
 }
 
 impl Default for EvalOptions {
     fn default() -> Self {
         Self {
-            planners: PlannerKind::ALL[..4].to_vec(),
+            planners: PlannerKind::ALL[..3].to_vec(),
             checkpoint: None,
             config: PathBuf::from("configs/default.toml"),
             scenarios: vec![

@@ -52,7 +52,7 @@ pub fn markdown_tables(results: &EvalResults, options: &EvalOptions) -> String {
             results.env.max_steps,
             if options.held_escape > 0.0 {
                 format!(
-                    ", sac and sac-base with held escape {}",
+                    ", held escape {} for tool-action planners",
                     options.held_escape
                 )
             } else {

@@ -6,14 +6,14 @@ use std::path::Path;
 use std::sync::Arc;
 
 use dual_arm_env::DualArmRobot;
-use dual_arm_env::config::{ActionBase, EnvConfig, Scenario};
+use dual_arm_env::config::{EnvConfig, Scenario};
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::DualArmEnv;
 use dual_arm_env::planners::{
-    ArmAnglePath, Command, EpisodeOptions, EpisodeRecord, JointLinear, JointLinearTool, Planner,
-    RrtConfig, RrtConnect, WorkspaceLinear, run_episode, sample_tasks,
+    ArmAnglePath, EpisodeOptions, EpisodeRecord, JointLinear, Planner, RrtConfig, RrtConnect,
+    WorkspaceLinear, run_episode, sample_tasks,
 };
-use dual_arm_env::task::{Task, TaskSampler};
+use dual_arm_env::task::TaskSampler;
 use dual_arm_env::vec_env::env_seed;
 use rayon::prelude::*;
 
@@ -22,24 +22,6 @@ use super::{
     EvalError, EvalOptions, HeldEscape, PlannerKind, PlannerSummary, SacPlanner, resolve_checkpoint,
 };
 use crate::train::TrainConfig;
-
-/// `sac-base`: zero actions, so that each arm makes its action base's step alone.
-#[derive(Clone, Copy, Debug)]
-struct ZeroResidual;
-
-impl Planner for ZeroResidual {
-    fn name(&self) -> &str {
-        "sac-base"
-    }
-
-    fn plan(&mut self, _env: &DualArmEnv, _task: &Task) -> bool {
-        true
-    }
-
-    fn command(&mut self, _env: &DualArmEnv) -> Command {
-        Command::Actions([[0.0; 8]; 2])
-    }
-}
 
 /// Everything an evaluation produced.
 #[derive(Clone, Debug)]
@@ -61,7 +43,8 @@ pub struct TaskListSpec {
     pub seed: u64,
     /// Records of the first this many tasks keep their trajectories.
     pub trajectory_tasks: usize,
-    /// `sac` and `sac-base`: probability that an arm held in its last cycle acts at random
+    /// Planners that issue tool actions (`sac`, `workspace-linear`, `workspace-linear-held`): probability that an arm
+    /// held in its last cycle acts at random
     /// ([`HeldEscape`]); 0 leaves them as they are.
     pub held_escape: f64,
 }
@@ -99,16 +82,6 @@ pub fn evaluate_scenario(
             .par_iter()
             .enumerate()
             .map(|(i, task)| -> Result<EpisodeRecord, EvalError> {
-                // Only the learned planner acts on the checkpoint's action base; every baseline
-                // commands plain actions or joints.
-                let env_cfg = if matches!(kind, PlannerKind::Sac | PlannerKind::SacBase) {
-                    env_cfg.clone()
-                } else {
-                    EnvConfig {
-                        action_base: ActionBase::None,
-                        ..env_cfg.clone()
-                    }
-                };
                 let mut env = DualArmEnv::new(Arc::clone(robot), &env_cfg, 0, 1.0)?;
                 let mut planner: Box<dyn Planner> = match kind {
                     PlannerKind::JointLinear => Box::new(JointLinear::default()),
@@ -116,15 +89,13 @@ pub fn evaluate_scenario(
                     PlannerKind::WorkspaceLinearHeld => Box::new(WorkspaceLinear {
                         arm_angle: ArmAnglePath::Held,
                     }),
-                    PlannerKind::JointLinearTool => Box::new(JointLinearTool),
                     PlannerKind::RrtConnect => Box::new(RrtConnect::new(RrtConfig {
                         seed,
                         ..RrtConfig::default()
                     })),
                     PlannerKind::Sac => Box::new(sac.ok_or(EvalError::MissingCheckpoint)?.clone()),
-                    PlannerKind::SacBase => Box::new(ZeroResidual),
                 };
-                if held_escape > 0.0 && matches!(kind, PlannerKind::Sac | PlannerKind::SacBase) {
+                if held_escape > 0.0 {
                     planner = Box::new(HeldEscape::new(planner, held_escape, env_seed(seed, i)));
                 }
                 let options = EpisodeOptions {
@@ -181,9 +152,6 @@ pub fn evaluate(options: &EvalOptions) -> Result<EvalResults, EvalError> {
         env.max_steps = max_steps;
     }
     let robot = Arc::new(DualArmRobot::load(&config.robot.role_map)?);
-    if options.planners.contains(&PlannerKind::SacBase) && env.action_base == ActionBase::None {
-        return Err(EvalError::NoActionBase);
-    }
     let sac = if options.planners.contains(&PlannerKind::Sac) {
         let dir = ckpt.as_deref().ok_or(EvalError::MissingCheckpoint)?;
         let planner = SacPlanner::load(dir, &config)?;

@@ -329,7 +329,6 @@ impl Agent {
             eps,
             alpha,
             cfg.gamma,
-            cfg.mean_action_penalty,
         );
         // One read-back of every reported scalar; checked before anything is stepped.
         let scalars = Tensor::cat(

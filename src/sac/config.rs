@@ -88,10 +88,6 @@ pub struct SacConfig {
     pub batch_size: usize,
     /// Entropy temperature.
     pub alpha: AlphaConfig,
-    /// λ of an extra policy-loss term λ·mean(tanh(μ(s))²) that pulls the deterministic action
-    /// toward 0 — for residual actions (`env.action_base`), toward the base's own step — wherever
-    /// the soft Q gradient does not outweigh it (default: 0, the paper's J_π).
-    pub mean_action_penalty: f32,
     /// Replay capacity of one agent summed over its buffers (default: 10^6, Table 1).
     pub replay_capacity: usize,
     /// Replay buffers per agent, one per parallel environment (default: 4).
@@ -125,7 +121,6 @@ impl Default for SacConfig {
             adam_epsilon: 1e-8,
             batch_size: 256,
             alpha: AlphaConfig::default(),
-            mean_action_penalty: 0.0,
             replay_capacity: 1_000_000,
             n_buffers: 4,
             backend: Backend::default(),
@@ -255,13 +250,6 @@ impl SacConfig {
             if !(lr.is_finite() && lr >= 0.0) {
                 return Err(bad(key, lr, "must be a finite number >= 0"));
             }
-        }
-        if !(self.mean_action_penalty.is_finite() && self.mean_action_penalty >= 0.0) {
-            return Err(bad(
-                "mean_action_penalty",
-                self.mean_action_penalty,
-                "must be a finite number >= 0",
-            ));
         }
         positive_f64("adam_epsilon", self.adam_epsilon as f64)?;
         positive_f64("alpha.initial", self.alpha.initial as f64)?;

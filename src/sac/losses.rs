@@ -92,20 +92,17 @@ fn half_mse(pred: Tensor<2>, target: Tensor<2>) -> Tensor<1> {
 /// The SAC-v1 losses on one batch with noise `eps` (`[batch, action_dim]`, N(0, 1)).
 ///
 /// All gradients are taken at the same parameters, as in the original SAC code's grouped train
-/// ops (the Q networks are not stepped before J_π is formed). `mean_penalty` λ > 0 adds
-/// λ·mean(tanh(μ(s))²) to J_π (`SacConfig::mean_action_penalty`); 0 is the paper's J_π.
+/// ops (the Q networks are not stepped before J_π is formed).
 pub fn sac_v1_losses(
     nets: LossNetworks<'_>,
     batch: &BatchTensors,
     eps: Tensor<2>,
     alpha: f32,
     gamma: f32,
-    mean_penalty: f32,
 ) -> SacLosses {
     let alpha = alpha as f64;
     // eq. (8): ã = f_φ(ε; s), sampled once; the V target uses a detached copy.
     let (mean, log_std) = nets.policy.forward(batch.obs.clone());
-    let deterministic_sq = (mean_penalty > 0.0).then(|| mean.clone().tanh().powi_scalar(2).mean());
     let (action_new, log_prob) = sample_with_log_prob(mean, log_std, eps);
     // Q through inference copies: J_π's gradient reaches ã (and so φ) but makes no Q weight grads.
     let (q1_frozen, q2_frozen) = (nets.q1.valid(), nets.q2.valid());
@@ -131,10 +128,7 @@ pub fn sac_v1_losses(
     );
 
     // eq. (6): J_π = E[α log π(ã|s) − min Q(s, ã)] by reparameterisation.
-    let mut policy_loss = (log_prob.clone().mul_scalar(alpha) - min_q_new.clone()).mean();
-    if let Some(sq) = deterministic_sq {
-        policy_loss = policy_loss + sq.mul_scalar(mean_penalty as f64);
-    }
+    let policy_loss = (log_prob.clone().mul_scalar(alpha) - min_q_new.clone()).mean();
 
     SacLosses {
         v_loss,

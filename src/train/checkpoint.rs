@@ -48,20 +48,6 @@ pub struct IntervalProgress {
     pub active_cycles: [u64; 2],
 }
 
-/// A policy action being held over several cycles (`train.action_repeat`), per environment and
-/// arm: the transition it will become.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct HeldAction {
-    /// Observation at the decision.
-    pub obs: Vec<f32>,
-    /// The action held.
-    pub action: [f32; 8],
-    /// Sum of the rewards of the cycles held so far.
-    pub reward: f32,
-    /// Cycles held so far; 0: the next cycle takes a new decision.
-    pub cycles: u64,
-}
-
 /// The loop's state besides agents and replay.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LoopState {
@@ -91,18 +77,6 @@ pub struct LoopState {
     pub recent_rounds: Vec<RoundRecord>,
     /// The current metrics interval.
     pub interval: IntervalProgress,
-    /// Whether each environment's round in progress is driven by the guide (absent in
-    /// checkpoints written before guided exploration existed: none is).
-    #[serde(default)]
-    pub guided: Vec<bool>,
-    /// Each environment's held actions, right and left (absent in checkpoints written before
-    /// `train.action_repeat` existed: a decision is due in every environment).
-    #[serde(default)]
-    pub held: Vec<[HeldAction; 2]>,
-    /// Each environment's arms whose last cycle was a self-collision event, right and left
-    /// (`train.held_exploration`; absent in checkpoints written before it existed: none).
-    #[serde(default)]
-    pub collided: Vec<[bool; 2]>,
     /// Each environment's arms' transitions of the round in progress, kept for hindsight
     /// relabelling (`train.hindsight_relabels`), right and left; saved in `hindsight.bin`, not in
     /// `state.json` (absent: none kept).
@@ -252,10 +226,6 @@ impl LoopState {
             rng_updates,
             recent_rounds: Vec::new(),
             interval: IntervalProgress::default(),
-            // Drawn by the trainer, which knows the guide's share.
-            guided: Vec::new(),
-            held: Vec::new(),
-            collided: Vec::new(),
             hindsight: Vec::new(),
         }
     }

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use dual_arm_env::RobotConfig;
-use dual_arm_env::config::{ActionBase, EnvConfig};
+use dual_arm_env::config::EnvConfig;
 use dual_arm_env::observation::ObservationSpec;
 use serde::{Deserialize, Serialize};
 
@@ -31,62 +31,10 @@ pub struct TrainSection {
     pub log_every: u64,
     /// Completed rounds averaged in the "recent" success and event rates (default: 100).
     pub recent_rounds: usize,
-    /// Cycles each policy action is held in training (default: 1: a decision every 8 ms cycle).
-    /// One replay transition spans the held cycles: the observation at the decision, the action,
-    /// the sum of the held cycles' rewards and the observation after them (or at the round's
-    /// end), so `sac.gamma` is the discount per decision. Deployed and evaluated, the policies are
-    /// still queried every cycle.
-    pub action_repeat: u64,
-    /// Probability that an arm whose last cycle was a self-collision event acts uniformly at
-    /// random this cycle instead of sampling its policy (default: 0, off). Next to the other arm
-    /// the policy's own noise (σ ≈ 0.1 at the tuned entropy) almost never finds a step that is
-    /// not held, so the critics never see one; uniform actions there do.
-    pub held_exploration: f64,
-    /// Guided exploration by the joint-linear baseline (default: off).
-    pub guide: GuideConfig,
     /// Hindsight relabelling (HER, "future" goals): each transition is stored this many more
     /// times, the target replaced by a pose the arm reached later in the same round (default:
-    /// 0, off). Needs `action_repeat = 1`.
+    /// 0, off).
     pub hindsight_relabels: usize,
-}
-
-/// Guided exploration: a share of the rounds is driven by the joint-linear baseline (its next
-/// joint step written as a tool action, plus noise) instead of the policies. Its transitions go
-/// into the replay buffers like any others (off-policy data that reaches targets early, when the
-/// policies do not yet); guided rounds do not advance the curriculum and are left out of the
-/// success and event rates, which measure the policies. The share falls linearly to zero at
-/// `until_step`, so the end of a run is the policies' alone.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct GuideConfig {
-    /// Share of rounds guided at the start, in [0, 1] (default: 0, off).
-    pub share: f64,
-    /// Vector step at which the share has fallen to 0 (default: 0: no guided rounds).
-    pub until_step: u64,
-    /// Half width of the uniform noise added to each guide action component, in [0, 1]
-    /// (default: 0.2).
-    pub noise: f64,
-}
-
-impl Default for GuideConfig {
-    fn default() -> Self {
-        Self {
-            share: 0.0,
-            until_step: 0,
-            noise: 0.2,
-        }
-    }
-}
-
-impl GuideConfig {
-    /// The share of rounds that start guided at vector step `step`.
-    pub fn share_at(&self, step: u64) -> f64 {
-        if step >= self.until_step {
-            0.0
-        } else {
-            self.share * (1.0 - step as f64 / self.until_step as f64)
-        }
-    }
 }
 
 impl Default for TrainSection {
@@ -100,9 +48,6 @@ impl Default for TrainSection {
             checkpoint_every: 20_000,
             log_every: 1_000,
             recent_rounds: 100,
-            action_repeat: 1,
-            held_exploration: 0.0,
-            guide: GuideConfig::default(),
             hindsight_relabels: 0,
         }
     }
@@ -231,37 +176,13 @@ impl TrainConfig {
             ("update_every", t.update_every),
             ("checkpoint_every", t.checkpoint_every),
             ("log_every", t.log_every),
-            ("action_repeat", t.action_repeat),
         ] {
             if v == 0 {
                 return Err(format!("train.{key} = 0: must be at least 1"));
             }
         }
-        if !(0.0..=1.0).contains(&t.held_exploration) {
-            return Err(format!(
-                "train.held_exploration = {}: must be in [0, 1]",
-                t.held_exploration
-            ));
-        }
-        if t.hindsight_relabels > 0 && t.action_repeat != 1 {
-            return Err(format!(
-                "train.hindsight_relabels = {}: needs train.action_repeat = 1 (it is {})",
-                t.hindsight_relabels, t.action_repeat
-            ));
-        }
         if t.recent_rounds == 0 {
             return Err("train.recent_rounds = 0: must be at least 1".to_string());
-        }
-        if t.guide.share > 0.0 && self.env.action_base != ActionBase::None {
-            return Err(format!(
-                "train.guide.share = {}: the guide would be added to env.action_base, which is the same joint-linear step; use one or the other",
-                t.guide.share
-            ));
-        }
-        for (key, v) in [("share", t.guide.share), ("noise", t.guide.noise)] {
-            if !(0.0..=1.0).contains(&v) {
-                return Err(format!("train.guide.{key} = {v}: must be in [0, 1]"));
-            }
         }
         Ok(())
     }

@@ -97,7 +97,6 @@ impl ArmEpisode {
                     how.env,
                     how.curriculum,
                     &self.poses[t],
-                    &self.actions[t],
                     goal,
                     &mut obs,
                     &mut next_obs,

@@ -30,9 +30,6 @@ pub struct RoundRecord {
     /// checkpoints written before it existed).
     #[serde(default)]
     pub reached: [bool; 2],
-    /// Driven by the guide, not the policies (`[train.guide]`).
-    #[serde(default)]
-    pub guided: bool,
 }
 
 /// Share of rounds with at least one event of each kind (either arm), and the success share.
@@ -308,7 +305,7 @@ pub fn truncate_after_step(path: &Path, step: u64) -> std::io::Result<()> {
 }
 
 /// The CSV header of `rounds.csv`.
-pub const ROUNDS_HEADER: &str = "step,env,cycles,success,right_self_collision,right_joint_limit,right_reach,right_singularity,left_self_collision,left_joint_limit,left_reach,left_singularity,right_reward_sum,left_reward_sum,right_reached,left_reached,guided";
+pub const ROUNDS_HEADER: &str = "step,env,cycles,success,right_self_collision,right_joint_limit,right_reach,right_singularity,left_self_collision,left_joint_limit,left_reach,left_singularity,right_reward_sum,left_reward_sum,right_reached,left_reached";
 
 fn round_csv(r: &RoundRecord) -> String {
     let b = |x: bool| u8::from(x).to_string();
@@ -322,7 +319,7 @@ fn round_csv(r: &RoundRecord) -> String {
         .join(",")
     };
     format!(
-        "{},{},{},{},{},{},{},{},{},{},{}",
+        "{},{},{},{},{},{},{},{},{},{}",
         r.step,
         r.env_index,
         r.cycles,
@@ -332,8 +329,7 @@ fn round_csv(r: &RoundRecord) -> String {
         r.reward_sum[0],
         r.reward_sum[1],
         b(r.reached[0]),
-        b(r.reached[1]),
-        b(r.guided)
+        b(r.reached[1])
     )
 }
 
@@ -376,12 +372,9 @@ impl MetricsLog {
         })
     }
 
-    /// Records a finished round; guided rounds go to `rounds.csv` but not into the window.
+    /// Records a finished round.
     pub fn round(&mut self, record: RoundRecord) -> std::io::Result<()> {
         writeln!(self.rounds, "{}", round_csv(&record))?;
-        if record.guided {
-            return Ok(());
-        }
         if self.recent.len() == self.window {
             self.recent.pop_front();
         }
@@ -424,7 +417,6 @@ mod tests {
             events: [right, left],
             reward_sum: [0.0, 0.0],
             reached: [success, success],
-            guided: false,
         }
     }
 

@@ -9,7 +9,5 @@ pub mod plots;
 pub mod tensorboard;
 pub mod trainer;
 
-pub use config::{GuideConfig, TrainConfig, TrainConfigError, TrainSection};
-pub use trainer::{
-    NoHooks, TrainError, TrainHooks, TrainOptions, TrainSummary, explore_after_collisions, train,
-};
+pub use config::{TrainConfig, TrainConfigError, TrainSection};
+pub use trainer::{NoHooks, TrainError, TrainHooks, TrainOptions, TrainSummary, train};

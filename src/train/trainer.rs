@@ -12,20 +12,18 @@ use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::StepResult;
 use dual_arm_env::hindsight::{ArmTransitionPoses, ToolPose};
 use dual_arm_env::observation::ObservationSpec;
-use dual_arm_env::planners::joint_linear_action;
 use dual_arm_env::vec_env::VecEnv;
 use dual_arm_env::{ArmSide, DualArmRobot};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::checkpoint::{self, HeldAction, IntervalProgress, LoopState, RunCheckpointError};
-use super::config::{GuideConfig, TrainConfig};
+use super::checkpoint::{self, IntervalProgress, LoopState, RunCheckpointError};
+use super::config::TrainConfig;
 use super::hindsight::Relabelling;
 use super::metrics::{IntervalRow, MetricsLog, RoundRecord};
 use super::plots::{PlotError, write_learning_curves};
 use super::tensorboard::EventWriter;
-use crate::random_action::random_action_with_probability;
 use crate::robot_files::{ROLE_MAP_FILE, URDF_FILE, robot_files};
 use crate::sac::{AgentError, ConfigError, DualAgents, UpdateStats};
 
@@ -238,26 +236,6 @@ pub fn train(
     let spec = ObservationSpec::new(env_cfg.observation);
     let dim = spec.dim();
     let n = venv.len();
-    let guide = t.guide;
-    if state.guided.len() != n {
-        // A fresh run, or a checkpoint from before guided exploration: draw the first rounds.
-        state.guided = (0..n)
-            .map(|_| draw_guided(&guide, state.step, &mut state.rng_actions))
-            .collect();
-    }
-    for (i, g) in state.guided.iter().enumerate() {
-        venv.set_advances_curriculum(i, !g);
-    }
-    if state.held.len() != n {
-        let due = HeldAction {
-            obs: vec![0.0; dim],
-            ..HeldAction::default()
-        };
-        state.held = vec![[due.clone(), due]; n];
-    }
-    if state.collided.len() != n {
-        state.collided = vec![[false; 2]; n];
-    }
     if state.hindsight.len() != n {
         state.hindsight = vec![Default::default(); n];
     }
@@ -317,34 +295,9 @@ pub fn train(
                 );
             }
         }
-        for (i, env) in venv.envs().iter().enumerate() {
-            if !state.guided[i] {
-                continue;
-            }
-            for (a, side) in [ArmSide::Right, ArmSide::Left].into_iter().enumerate() {
-                let g = joint_linear_action(env, side);
-                for (k, v) in buf.actions[a][i * 8..(i + 1) * 8].iter_mut().enumerate() {
-                    let noise = guide.noise as f32 * state.rng_actions.random_range(-1.0..=1.0);
-                    *v = (g[k] + noise).clamp(-1.0, 1.0);
-                }
-            }
-        }
-        explore_after_collisions(
-            &state.collided,
-            t.held_exploration,
-            &mut state.rng_actions,
-            &mut buf.actions,
-        );
-        // A fresh action is drawn for every environment each cycle (so that the exploration
-        // stream does not depend on which decisions are due) and taken where one is.
-        for (i, (pair, held)) in buf.pairs.iter_mut().zip(&mut state.held).enumerate() {
-            for (a, (action, h)) in pair.iter_mut().zip(held.iter_mut()).enumerate() {
-                if h.cycles == 0 {
-                    h.obs.copy_from_slice(&buf.obs[a][i * dim..(i + 1) * dim]);
-                    h.action
-                        .copy_from_slice(&buf.actions[a][i * 8..(i + 1) * 8]);
-                }
-                *action = h.action;
+        for (i, pair) in buf.pairs.iter_mut().enumerate() {
+            for (a, action) in pair.iter_mut().enumerate() {
+                action.copy_from_slice(&buf.actions[a][i * 8..(i + 1) * 8]);
             }
         }
         if t.hindsight_relabels > 0 {
@@ -365,21 +318,17 @@ pub fn train(
                 curriculum: &curriculum,
                 tools_before: &tools_before[i],
             };
+            let obs = [&buf.obs[0], &buf.obs[1]].map(|o| &o[i * dim..(i + 1) * dim]);
             record_step(
                 &mut agents,
                 &mut state,
                 i,
-                dim,
-                t.action_repeat,
+                (obs, &buf.pairs[i]),
                 r,
-                &guide,
                 &hindsight,
                 &mut log,
             )
             .map_err(io_error(run_dir))?;
-        }
-        for (i, g) in state.guided.iter().enumerate() {
-            venv.set_advances_curriculum(i, !g);
         }
 
         if !warm && state.step % t.update_every == 0 {
@@ -559,33 +508,6 @@ fn saved_config_toml(config: &TrainConfig, run_dir: &Path, folder: &Path) -> Str
     }
 }
 
-/// `train.held_exploration`: each arm flagged in `collided` (per environment: right, left) gets,
-/// with probability `p`, a uniform random action in place of its policy's in `actions` (per arm:
-/// 8 values per environment, environments in order). Draws nothing where no arm is flagged or
-/// `p` is 0, so that runs without it keep their exploration stream.
-pub fn explore_after_collisions(
-    collided: &[[bool; 2]],
-    p: f64,
-    rng: &mut ChaCha8Rng,
-    actions: &mut [Vec<f32>; 2],
-) {
-    if p <= 0.0 {
-        return;
-    }
-    for (i, flags) in collided.iter().enumerate() {
-        for (a, _) in flags.iter().enumerate().filter(|(_, c)| **c) {
-            random_action_with_probability(p, rng, &mut actions[a][i * 8..(i + 1) * 8]);
-        }
-    }
-}
-
-/// Whether a round starting at vector step `step` is driven by the guide. Draws nothing while the
-/// guide is off, so that runs without it keep their exploration stream.
-fn draw_guided(guide: &GuideConfig, step: u64, rng: &mut ChaCha8Rng) -> bool {
-    let share = guide.share_at(step);
-    share > 0.0 && rng.random::<f64>() < share
-}
-
 /// What hindsight relabelling needs for one environment's step (`relabels` 0: off).
 struct Hindsight<'a> {
     relabels: usize,
@@ -597,17 +519,14 @@ struct Hindsight<'a> {
     tools_before: &'a [ToolPose; 2],
 }
 
-/// Stores the transitions of environment `i` (and, when an arm's part of the round ended, their
-/// hindsight copies) and closes its round when it ended (drawing whether the next one is guided).
-#[allow(clippy::too_many_arguments)]
+/// Stores environment `i`'s transitions — from `obs` (right, left) with `actions` — and, where an
+/// arm's part of the round ended, their hindsight copies; closes the round when it ended.
 fn record_step(
     agents: &mut DualAgents,
     state: &mut LoopState,
     i: usize,
-    dim: usize,
-    action_repeat: u64,
+    (obs, actions): ([&[f32]; 2], &[[f32; 8]; 2]),
     r: &StepResult,
-    guide: &GuideConfig,
     hindsight: &Hindsight,
     log: &mut MetricsLog,
 ) -> std::io::Result<()> {
@@ -617,7 +536,6 @@ fn record_step(
         .enumerate()
     {
         progress.events[a].merge(&step.events);
-        state.collided[i][a] = step.active && step.events.self_collision && !r.round_ended;
         progress.reached[a] |= step.terminated;
         if !step.active {
             continue;
@@ -625,56 +543,49 @@ fn record_step(
         progress.reward_sum[a] += f64::from(step.reward);
         state.interval.reward_sum[a] += f64::from(step.reward);
         state.interval.active_cycles[a] += 1;
-        let held = &mut state.held[i][a];
-        held.reward += step.reward;
-        held.cycles += 1;
-        if held.cycles < action_repeat && !step.terminated && !step.truncated && !r.round_ended {
-            continue;
-        }
+        let next_obs = &step.observation[..obs[a].len()];
         // Observations are finite by construction; a failure here is a bug worth stopping for.
         agent
             .replay_mut()
             .push(
                 i,
-                &held.obs,
-                &held.action,
-                held.reward,
-                &step.observation[..dim],
+                obs[a],
+                &actions[a],
+                step.reward,
+                next_obs,
                 step.terminated,
                 step.truncated,
             )
             .map_err(std::io::Error::other)?;
         state.transitions[a] += 1;
-        if hindsight.relabels > 0 {
-            let side = [ArmSide::Right, ArmSide::Left][a];
-            let episode = &mut state.hindsight[i][a];
-            episode.push(
-                &held.obs,
-                &held.action,
-                &step.observation[..dim],
-                step.truncated,
-                ArmTransitionPoses {
-                    before: hindsight.tools_before[a],
-                    after: step.tool,
-                    joints_after: step.joints_rad,
-                    event: step.events.any(),
-                },
-            );
-            if step.terminated || step.truncated || r.round_ended {
-                let how = Relabelling {
-                    relabels: hindsight.relabels,
-                    arm: hindsight.robot.arm(side),
-                    spec: hindsight.spec,
-                    env: hindsight.env,
-                    curriculum: hindsight.curriculum,
-                };
-                episode
-                    .relabel_into(&how, &mut state.rng_actions, agent.replay_mut(), i)
-                    .map_err(std::io::Error::other)?;
-            }
+        if hindsight.relabels == 0 {
+            continue;
         }
-        held.reward = 0.0;
-        held.cycles = 0;
+        let episode = &mut state.hindsight[i][a];
+        episode.push(
+            obs[a],
+            &actions[a],
+            next_obs,
+            step.truncated,
+            ArmTransitionPoses {
+                before: hindsight.tools_before[a],
+                after: step.tool,
+                joints_after: step.joints_rad,
+                event: step.events.any(),
+            },
+        );
+        if step.terminated || step.truncated || r.round_ended {
+            let how = Relabelling {
+                relabels: hindsight.relabels,
+                arm: hindsight.robot.arm([ArmSide::Right, ArmSide::Left][a]),
+                spec: hindsight.spec,
+                env: hindsight.env,
+                curriculum: hindsight.curriculum,
+            };
+            episode
+                .relabel_into(&how, &mut state.rng_actions, agent.replay_mut(), i)
+                .map_err(std::io::Error::other)?;
+        }
     }
     if r.round_ended {
         let progress = std::mem::take(&mut state.rounds_in_progress[i]);
@@ -687,9 +598,7 @@ fn record_step(
             events: progress.events,
             reward_sum: progress.reward_sum,
             reached: progress.reached,
-            guided: state.guided[i],
         })?;
-        state.guided[i] = draw_guided(guide, state.step, &mut state.rng_actions);
     }
     Ok(())
 }

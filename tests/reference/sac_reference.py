@@ -15,7 +15,6 @@ Formulas (SAC v1, Haarnoja et al. 2018, the paper's eqs. 1-8):
   J_V  = 1/2 mean (V(s) - stopgrad(min(Q1,Q2)(s,a) - alpha log pi))^2
   J_Qi = 1/2 mean (Qi(s,a_buf) - stopgrad(r + gamma (1 - terminated) Vbar(s')))^2
   J_pi = mean(alpha log pi - min(Q1,Q2)(s,a))      (gradient w.r.t. the policy only)
-         + lambda mean(tanh(mean)^2)               (the mean-action penalty; lambda = 0: SAC v1)
   J_alpha = -log_alpha * (mean log pi + target_entropy)   (log pi detached)
 All gradients are taken at the same parameters; then one Adam step per network (and for
 log_alpha when tuned) and Vbar <- tau V + (1 - tau) Vbar.
@@ -75,7 +74,7 @@ def grads_json(ps):
     return [dict(weight=w.grad.reshape(-1).tolist(), bias=b.grad.tolist()) for w, b in ps]
 
 
-def case(name, init, batch, eps, alpha_mode, alpha0, target_entropy, mean_penalty=0.0):
+def case(name, init, batch, eps, alpha_mode, alpha0, target_entropy):
     nets = {k: params(v) for k, v in init.items()}
     pi, q1, q2, v, vt = (nets[k] for k in ("policy", "q1", "q2", "v", "v_target"))
     s, a_buf, r, s2, term = (torch.tensor(batch[k], dtype=torch.float64)
@@ -102,7 +101,7 @@ def case(name, init, batch, eps, alpha_mode, alpha0, target_entropy, mean_penalt
     sa = torch.cat([s, a_buf], 1)
     q1_loss = 0.5 * ((forward(q1, sa) - q_target) ** 2).mean()
     q2_loss = 0.5 * ((forward(q2, sa) - q_target) ** 2).mean()
-    policy_loss = (alpha * log_prob - min_q_new).mean() + mean_penalty * (torch.tanh(mean) ** 2).mean()
+    policy_loss = (alpha * log_prob - min_q_new).mean()
     alpha_loss = -(log_alpha * (log_prob.detach().mean() + target_entropy))
 
     # Each network's gradient of its own loss only (the policy's through Q, not into Q).
@@ -116,7 +115,6 @@ def case(name, init, batch, eps, alpha_mode, alpha0, target_entropy, mean_penalt
 
     result = dict(
         name=name, alpha_mode=alpha_mode, alpha_initial=alpha0, target_entropy=target_entropy,
-        mean_penalty=mean_penalty,
         v_loss=v_loss.item(), q1_loss=q1_loss.item(), q2_loss=q2_loss.item(),
         policy_loss=policy_loss.item(), log_prob=log_prob.detach().reshape(-1).tolist(),
         mean_q=min_q_new.detach().mean().item(), entropy=-log_prob.detach().mean().item(),
@@ -173,7 +171,6 @@ def main():
         cases=[
             case("fixed_alpha", init, batch, eps, "fixed", 0.2, -float(ACT)),
             case("tuned_alpha", init, batch, eps, "tuned", 0.5, -float(ACT)),
-            case("mean_penalty", init, batch, eps, "tuned", 0.5, -float(ACT), mean_penalty=0.7),
         ],
     )
     path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "sac_v1_fixture.json")

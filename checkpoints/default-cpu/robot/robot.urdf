@@ -15,54 +15,54 @@
   </link>
 
   <!-- right arm (y < 0) -->
-  <joint name="right_j1" type="revolute">
+  <joint name="right_j1" type="continuous">
     <parent link="body"/>
     <child link="right_shoulder"/>
     <origin xyz="0.0 -0.25 1.0" rpy="0 0 0"/>
     <axis xyz="0.0 -1.0 0.0"/>
-    <limit lower="-2.9670597284" upper="2.9670597284" effort="176" velocity="1.71"/>
+    <limit effort="176" velocity="1.71"/>
   </joint>
   <joint name="right_j2" type="revolute">
     <parent link="right_shoulder"/>
     <child link="right_shoulder_2"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="-1.0 0.0 0.0"/>
-    <limit lower="-0.5235987756" upper="2.0943951024" effort="176" velocity="1.71"/>
+    <limit lower="-0.5235987756" upper="3.6651914292" effort="176" velocity="1.71"/>
   </joint>
-  <joint name="right_j3" type="revolute">
+  <joint name="right_j3" type="continuous">
     <parent link="right_shoulder_2"/>
     <child link="right_upper_arm"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="0.0 0.0 -1.0"/>
-    <limit lower="-2.9670597284" upper="2.9670597284" effort="110" velocity="1.75"/>
+    <limit effort="110" velocity="1.75"/>
   </joint>
   <joint name="right_j4" type="revolute">
     <parent link="right_upper_arm"/>
     <child link="right_forearm"/>
     <origin xyz="0.0 0.0 -0.29" rpy="0 0 0"/>
     <axis xyz="0.0 -1.0 0.0"/>
-    <limit lower="0.0872664626" upper="2.6179938780" effort="110" velocity="2.27"/>
+    <limit lower="0.0872664626" upper="3.0543261910" effort="110" velocity="2.27"/>
   </joint>
-  <joint name="right_j5" type="revolute">
+  <joint name="right_j5" type="continuous">
     <parent link="right_forearm"/>
     <child link="right_wrist_1"/>
     <origin xyz="0.0 0.0 -0.27" rpy="0 0 0"/>
     <axis xyz="0.0 0.0 -1.0"/>
-    <limit lower="-2.9670597284" upper="2.9670597284" effort="110" velocity="2.44"/>
+    <limit effort="110" velocity="2.44"/>
   </joint>
   <joint name="right_j6" type="revolute">
     <parent link="right_wrist_1"/>
     <child link="right_wrist_2"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="0.0 -1.0 0.0"/>
-    <limit lower="-2.0943951024" upper="2.0943951024" effort="40" velocity="3.14"/>
+    <limit lower="-2.2689280276" upper="2.2689280276" effort="40" velocity="3.14"/>
   </joint>
-  <joint name="right_j7" type="revolute">
+  <joint name="right_j7" type="continuous">
     <parent link="right_wrist_2"/>
     <child link="right_end"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="0.0 0.0 -1.0"/>
-    <limit lower="-3.0543261910" upper="3.0543261910" effort="40" velocity="3.14"/>
+    <limit effort="40" velocity="3.14"/>
   </joint>
   <link name="right_shoulder">
     <inertial>
@@ -137,54 +137,54 @@
   <link name="right_tool"/>
 
   <!-- left arm (y > 0) -->
-  <joint name="left_j1" type="revolute">
+  <joint name="left_j1" type="continuous">
     <parent link="body"/>
     <child link="left_shoulder"/>
     <origin xyz="0.0 0.25 1.0" rpy="0 0 0"/>
     <axis xyz="0.0 -1.0 0.0"/>
-    <limit lower="-2.9670597284" upper="2.9670597284" effort="176" velocity="1.71"/>
+    <limit effort="176" velocity="1.71"/>
   </joint>
   <joint name="left_j2" type="revolute">
     <parent link="left_shoulder"/>
     <child link="left_shoulder_2"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="1.0 0.0 0.0"/>
-    <limit lower="-0.5235987756" upper="2.0943951024" effort="176" velocity="1.71"/>
+    <limit lower="-0.5235987756" upper="3.6651914292" effort="176" velocity="1.71"/>
   </joint>
-  <joint name="left_j3" type="revolute">
+  <joint name="left_j3" type="continuous">
     <parent link="left_shoulder_2"/>
     <child link="left_upper_arm"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="0.0 0.0 1.0"/>
-    <limit lower="-2.9670597284" upper="2.9670597284" effort="110" velocity="1.75"/>
+    <limit effort="110" velocity="1.75"/>
   </joint>
   <joint name="left_j4" type="revolute">
     <parent link="left_upper_arm"/>
     <child link="left_forearm"/>
     <origin xyz="0.0 0.0 -0.29" rpy="0 0 0"/>
     <axis xyz="0.0 -1.0 0.0"/>
-    <limit lower="0.0872664626" upper="2.6179938780" effort="110" velocity="2.27"/>
+    <limit lower="0.0872664626" upper="3.0543261910" effort="110" velocity="2.27"/>
   </joint>
-  <joint name="left_j5" type="revolute">
+  <joint name="left_j5" type="continuous">
     <parent link="left_forearm"/>
     <child link="left_wrist_1"/>
     <origin xyz="0.0 0.0 -0.27" rpy="0 0 0"/>
     <axis xyz="0.0 0.0 1.0"/>
-    <limit lower="-2.9670597284" upper="2.9670597284" effort="110" velocity="2.44"/>
+    <limit effort="110" velocity="2.44"/>
   </joint>
   <joint name="left_j6" type="revolute">
     <parent link="left_wrist_1"/>
     <child link="left_wrist_2"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="0.0 -1.0 0.0"/>
-    <limit lower="-2.0943951024" upper="2.0943951024" effort="40" velocity="3.14"/>
+    <limit lower="-2.2689280276" upper="2.2689280276" effort="40" velocity="3.14"/>
   </joint>
-  <joint name="left_j7" type="revolute">
+  <joint name="left_j7" type="continuous">
     <parent link="left_wrist_2"/>
     <child link="left_end"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="0.0 0.0 1.0"/>
-    <limit lower="-3.0543261910" upper="3.0543261910" effort="40" velocity="3.14"/>
+    <limit effort="40" velocity="3.14"/>
   </joint>
   <link name="left_shoulder">
     <inertial>

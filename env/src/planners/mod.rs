@@ -3,7 +3,6 @@
 //! [`DualArmEnv`](crate::env::DualArmEnv)'s safety layer, and the seeded evaluation task lists.
 
 mod episode;
-mod guide;
 mod joint_linear;
 mod planner;
 mod rrt_connect;
@@ -11,10 +10,6 @@ mod task_list;
 mod workspace_linear;
 
 pub use episode::{EpisodeOptions, EpisodeRecord, EventCycles, run_episode};
-pub use guide::{
-    BaseStep, JointLinearTool, base_action, base_joint_step, base_step, guide_goal,
-    joint_linear_action,
-};
 pub use joint_linear::{JointLinear, SPEED_MARGIN};
 pub use planner::{Command, Planner, sync_step};
 pub use rrt_connect::{RrtConfig, RrtConnect, RrtPath, plan_rrt_connect};
