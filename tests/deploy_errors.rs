@@ -50,7 +50,9 @@ fn a_corrupt_or_incomplete_manifest_names_the_file_and_field() {
     let (dir, bundle) = bundle_for("corrupt-manifest");
     let path = bundle.join("manifest.json");
     let text = std::fs::read_to_string(&path).unwrap();
-    std::fs::write(&path, &text[..text.len() / 2]).unwrap();
+    // Cut in the middle at a byte, not a char boundary: the manifest holds non-ASCII text (θ),
+    // and where it falls depends on the length of the checkout's path.
+    std::fs::write(&path, &text.as_bytes()[..text.len() / 2]).unwrap();
     let (err, msg) = load_err(&bundle);
     assert!(matches!(err, DeployError::Manifest { .. }), "{msg}");
     assert!(
