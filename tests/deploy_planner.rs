@@ -31,10 +31,11 @@ use rand_chacha::ChaCha8Rng;
 const SIDES: [ArmSide; 2] = [ArmSide::Right, ArmSide::Left];
 
 /// Action agreement of two f32 forward passes. Not 1e-6: sums of 256 products rounded in a
-/// different order. Measured: on the first shipped policy each pass was up to 4e-6 from the exact
-/// (f64) value of the same f32 weights; on the current one (larger weights after training) up to
-/// 1.4e-5, Burn and native as far from the exact value as from each other.
-const TOLERANCE: f64 = 3e-5;
+/// different order, and the rounding grows with the weights. Measured, each pass against the
+/// exact (f64) value of the same f32 weights: up to 4e-6 on the first shipped policy, 1.4e-5 on
+/// the second, 3.9e-5 on the current one (380 000 updates at lr 1e-3), Burn and native as far from
+/// the exact value as from each other.
+const TOLERANCE: f64 = 1e-4;
 
 fn max_abs_diff(a: &[f32], b: &[f32]) -> f32 {
     a.iter()
@@ -375,7 +376,8 @@ fn planner_held_escape_replays_the_evaluations_held_escape_run() {
     eprintln!("{replayed} tasks replayed, {held_cycles} held arm-cycles, max |Δjoint| = {worst:e}");
     assert!(replayed >= 3, "{replayed}");
     assert!(held_cycles >= 20, "{held_cycles}");
-    assert!(worst <= 1e-6, "{worst}");
+    // The policies' f32 rounding (≤ TOLERANCE) through the IK; measured up to 1.1e-6 rad.
+    assert!(worst <= 1e-5, "{worst}");
     let e = planner.set_held_escape(-0.1, 0).unwrap_err();
     assert!(e.to_string().contains("held_escape"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
