@@ -234,6 +234,11 @@ fn planner_step_gives_the_joint_targets_of_the_training_policy_and_environment()
                 .unwrap();
             for (i, side) in SIDES.into_iter().enumerate() {
                 assert_eq!(planner.last_observation(side), env.observation(side));
+                // An arm that has reached is held by both sides; its policy does not run.
+                assert_eq!(out.arm(side).active, !env.reached(side));
+                if env.reached(side) {
+                    continue;
+                }
                 let diff = max_abs_diff(&out.arm(side).action, &actions[i]);
                 worst_action = worst_action.max(diff);
                 assert!(

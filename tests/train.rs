@@ -477,3 +477,64 @@ fn resuming_after_a_crash_between_checkpoints_equals_an_uninterrupted_run() {
     std::fs::remove_dir_all(&whole).unwrap();
     std::fs::remove_dir_all(&crashed).unwrap();
 }
+
+/// Every checkpoint leaves a snapshot of both policies in `policies/<step>/`, and
+/// `average_policies` writes a checkpoint whose weights are the snapshots' mean (computed here
+/// from the snapshots themselves, in f64), loadable by the evaluation.
+#[test]
+fn checkpoints_keep_policy_snapshots_and_their_average_is_their_mean() {
+    use dual_arm_sac::sac::PolicyInference;
+    use dual_arm_sac::train::policies::{AverageError, average_policies, snapshot_steps};
+    let config = smoke();
+    let dir = fresh_dir("snapshots");
+    train(
+        &config,
+        &options(&dir, false),
+        &mut dual_arm_sac::train::NoHooks,
+    )
+    .unwrap();
+    assert_eq!(snapshot_steps(&dir).unwrap(), [150, 300]);
+    for side in ["right", "left"] {
+        assert_eq!(
+            std::fs::read(dir.join("policies/300").join(side).join("policy.bpk")).unwrap(),
+            std::fs::read(dir.join("checkpoint").join(side).join("policy.bpk")).unwrap(),
+            "the last snapshot is the checkpoint's policy"
+        );
+    }
+    let weights = |d: &Path| {
+        PolicyInference::load(d, &config.sac)
+            .unwrap()
+            .policy()
+            .mlp
+            .to_weights()
+    };
+    let out = dir.join("averaged");
+    assert_eq!(average_policies(&dir, 100, &out).unwrap(), [150, 300]);
+    for side in ["right", "left"] {
+        let (a, b) = (
+            weights(&dir.join("policies/150").join(side)),
+            weights(&dir.join("policies/300").join(side)),
+        );
+        assert!(
+            a != b,
+            "the two snapshots differ, so the mean is not trivial"
+        );
+        let mean = weights(&out.join("checkpoint").join(side));
+        for ((m, x), y) in mean.iter().zip(&a).zip(&b) {
+            for ((m, x), y) in m.weight.iter().zip(&x.weight).zip(&y.weight) {
+                let exact = (f64::from(*x) + f64::from(*y)) / 2.0;
+                assert!((f64::from(*m) - exact).abs() <= 1e-6, "{m} vs {exact}");
+            }
+        }
+    }
+    // The average is a checkpoint the evaluation takes.
+    let loaded = dual_arm_sac::evaluate::SacPlanner::load(
+        &out.join("checkpoint"),
+        &TrainConfig::load(&out.join("checkpoint/config.toml")).unwrap(),
+    );
+    assert!(loaded.is_ok(), "{:?}", loaded.err());
+    let e = average_policies(&dir, 10_000, &dir.join("none")).unwrap_err();
+    assert!(matches!(e, AverageError::Empty { .. }), "{e}");
+    assert!(e.to_string().contains("policies"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

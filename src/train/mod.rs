@@ -6,6 +6,7 @@ pub mod config;
 pub mod hindsight;
 pub mod metrics;
 pub mod plots;
+pub mod policies;
 pub mod tensorboard;
 pub mod trainer;
 

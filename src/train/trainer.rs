@@ -626,6 +626,7 @@ fn persist(
         wall_before,
         session_start,
     )?;
+    super::policies::keep_snapshot(run_dir, state.step).map_err(io_error(run_dir))?;
     log.flush().map_err(io_error(run_dir))?;
     events.flush().map_err(io_error(run_dir))?;
     write_learning_curves(&run_dir.join(PLOT_FILE), history)?;

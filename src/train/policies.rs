@@ -1,0 +1,174 @@
+//! Policy snapshots and their average. A run keeps both policies of every checkpoint in
+//! `policies/<step>/` (about 0.7 MB per snapshot with 2 × 256 networks); `average_policies`
+//! averages the weights of the snapshots from a step on into a policy-only checkpoint that
+//! `evaluate` and `export` take. Why: updated every second cycle, a policy changes quickly, and
+//! any one snapshot reaches far fewer tasks than their average (docs/experiments.md).
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use burn::module::Module;
+
+use super::trainer::CHECKPOINT_DIR;
+use super::{TrainConfig, TrainConfigError};
+use crate::sac::{CheckpointError, LayerWeights, Mlp, PolicyInference, PolicyNetwork};
+
+/// Folder of a run that holds the policy snapshots.
+pub const POLICIES_DIR: &str = "policies";
+
+const SIDES: [&str; 2] = ["right", "left"];
+/// The files of an agent checkpoint that make up its policy.
+const POLICY_FILES: [&str; 2] = ["agent.json", "policy.bpk"];
+
+/// Why averaging failed.
+#[derive(Debug, thiserror::Error)]
+pub enum AverageError {
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file or folder.
+        path: PathBuf,
+        /// The failure.
+        source: std::io::Error,
+    },
+    /// The run's config does not load.
+    #[error(transparent)]
+    Config(#[from] TrainConfigError),
+    /// A snapshot does not load.
+    #[error(transparent)]
+    Policy(#[from] CheckpointError),
+    /// No snapshot at or after the step.
+    #[error("{dir}: no policy snapshot at or after step {from}")]
+    Empty {
+        /// The run's `policies/`.
+        dir: PathBuf,
+        /// The first step asked for.
+        from: u64,
+    },
+    /// The averaged policy could not be encoded.
+    #[error("{path}: {message}")]
+    Encode {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> AverageError + '_ {
+    move |source| AverageError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Copies both policies of the checkpoint in `run_dir` to `policies/<step>/`, through a
+/// temporary folder renamed into place, so that a snapshot is whole or absent.
+pub fn keep_snapshot(run_dir: &Path, step: u64) -> std::io::Result<()> {
+    let root = run_dir.join(POLICIES_DIR);
+    let tmp = root.join(format!(".{step}.partial"));
+    let dst = root.join(step.to_string());
+    let _ = fs::remove_dir_all(&tmp);
+    for side in SIDES {
+        fs::create_dir_all(tmp.join(side))?;
+        for f in POLICY_FILES {
+            fs::copy(
+                run_dir.join(CHECKPOINT_DIR).join(side).join(f),
+                tmp.join(side).join(f),
+            )?;
+        }
+    }
+    if dst.exists() {
+        fs::remove_dir_all(&dst)?;
+    }
+    fs::rename(&tmp, &dst)
+}
+
+/// The snapshot steps of a run, ascending.
+pub fn snapshot_steps(run_dir: &Path) -> Result<Vec<u64>, AverageError> {
+    let dir = run_dir.join(POLICIES_DIR);
+    let mut steps: Vec<u64> = fs::read_dir(&dir)
+        .map_err(io(&dir))?
+        .filter_map(|e| e.ok()?.file_name().to_str()?.parse().ok())
+        .collect();
+    steps.sort_unstable();
+    Ok(steps)
+}
+
+/// Averages the weights of the run's snapshots at steps ≥ `from` (each arm separately) into a
+/// policy-only checkpoint `out/` (`config.toml`, `robot/`, `checkpoint/{config.toml, right,
+/// left}`) and returns the steps averaged.
+pub fn average_policies(run_dir: &Path, from: u64, out: &Path) -> Result<Vec<u64>, AverageError> {
+    let ck = run_dir.join(CHECKPOINT_DIR);
+    let config = TrainConfig::load(&ck.join("config.toml"))?;
+    let steps: Vec<u64> = snapshot_steps(run_dir)?
+        .into_iter()
+        .filter(|s| *s >= from)
+        .collect();
+    if steps.is_empty() {
+        return Err(AverageError::Empty {
+            dir: run_dir.join(POLICIES_DIR),
+            from,
+        });
+    }
+    let device = config.sac.backend.device();
+    let snapshot = |s: u64, side: &str| run_dir.join(POLICIES_DIR).join(s.to_string()).join(side);
+    fs::create_dir_all(out.join(CHECKPOINT_DIR)).map_err(io(out))?;
+    for side in SIDES {
+        let mut sum: Option<Vec<LayerWeights>> = None;
+        for &s in &steps {
+            let layers = PolicyInference::load(snapshot(s, side), &config.sac)?
+                .policy()
+                .mlp
+                .to_weights();
+            match &mut sum {
+                None => sum = Some(layers),
+                Some(acc) => {
+                    for (a, l) in acc.iter_mut().zip(&layers) {
+                        a.weight
+                            .iter_mut()
+                            .zip(&l.weight)
+                            .for_each(|(x, y)| *x += y);
+                        a.bias.iter_mut().zip(&l.bias).for_each(|(x, y)| *x += y);
+                    }
+                }
+            }
+        }
+        let mut layers = sum.expect("at least one snapshot");
+        let k = steps.len() as f32;
+        for l in &mut layers {
+            l.weight.iter_mut().for_each(|x| *x /= k);
+            l.bias.iter_mut().for_each(|x| *x /= k);
+        }
+        let mlp = Mlp::from_weights(&layers, config.sac.leaky_relu_slope, &device);
+        let policy = PolicyNetwork::new(mlp, &config.sac);
+        let dir = out.join(CHECKPOINT_DIR).join(side);
+        fs::create_dir_all(&dir).map_err(io(&dir))?;
+        let manifest = snapshot(*steps.last().expect("non-empty"), side).join("agent.json");
+        fs::copy(&manifest, dir.join("agent.json")).map_err(io(&manifest))?;
+        let path = dir.join("policy.bpk");
+        let bytes = policy
+            .into_record()
+            .into_bytes()
+            .map_err(|e| AverageError::Encode {
+                path: path.clone(),
+                message: format!("{e:?}"),
+            })?;
+        fs::write(&path, &bytes[..]).map_err(io(&path))?;
+    }
+    for f in ["config.toml", "checkpoint/config.toml"] {
+        let from = run_dir.join(f);
+        fs::copy(&from, out.join(f)).map_err(io(&from))?;
+    }
+    let robot = run_dir.join("robot");
+    fs::create_dir_all(out.join("robot")).map_err(io(out))?;
+    for e in fs::read_dir(&robot).map_err(io(&robot))? {
+        let p = e.map_err(io(&robot))?.path();
+        fs::copy(
+            &p,
+            out.join("robot").join(p.file_name().unwrap_or_default()),
+        )
+        .map_err(io(&p))?;
+    }
+    Ok(steps)
+}
