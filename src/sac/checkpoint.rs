@@ -107,6 +107,12 @@ fn write_module<M: Module>(dir: &Path, name: &str, module: M) -> Result<(), Chec
     fs::write(&path, &bytes[..]).map_err(io(&path))
 }
 
+/// Writes `policy` as `dir/policy.bpk`, the file [`PolicyInference::load`] reads (with the
+/// agent manifest `agent.json` beside it).
+pub fn write_policy(dir: &Path, policy: PolicyNetwork) -> Result<(), CheckpointError> {
+    write_module(dir, "policy", policy)
+}
+
 fn write_optimizer(dir: &Path, name: &str, opt: &MlpAdam) -> Result<(), CheckpointError> {
     let path = dir.join(format!("{name}.adam.safetensors"));
     let bytes = opt.to_safetensors().map_err(|e| record_err(&path, e))?;

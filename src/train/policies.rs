@@ -7,10 +7,9 @@
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use burn::module::Module;
-
 use super::trainer::CHECKPOINT_DIR;
 use super::{TrainConfig, TrainConfigError};
+use crate::sac::checkpoint::write_policy;
 use crate::sac::{CheckpointError, LayerWeights, Mlp, PolicyInference, PolicyNetwork};
 
 /// Folder of a run that holds the policy snapshots.
@@ -34,7 +33,7 @@ pub enum AverageError {
     /// The run's config does not load.
     #[error(transparent)]
     Config(#[from] TrainConfigError),
-    /// A snapshot does not load.
+    /// A snapshot does not load, or the average cannot be written.
     #[error(transparent)]
     Policy(#[from] CheckpointError),
     /// No snapshot at or after the step.
@@ -44,14 +43,6 @@ pub enum AverageError {
         dir: PathBuf,
         /// The first step asked for.
         from: u64,
-    },
-    /// The averaged policy could not be encoded.
-    #[error("{path}: {message}")]
-    Encode {
-        /// The file.
-        path: PathBuf,
-        /// What went wrong.
-        message: String,
     },
 }
 
@@ -146,15 +137,7 @@ pub fn average_policies(run_dir: &Path, from: u64, out: &Path) -> Result<Vec<u64
         fs::create_dir_all(&dir).map_err(io(&dir))?;
         let manifest = snapshot(*steps.last().expect("non-empty"), side).join("agent.json");
         fs::copy(&manifest, dir.join("agent.json")).map_err(io(&manifest))?;
-        let path = dir.join("policy.bpk");
-        let bytes = policy
-            .into_record()
-            .into_bytes()
-            .map_err(|e| AverageError::Encode {
-                path: path.clone(),
-                message: format!("{e:?}"),
-            })?;
-        fs::write(&path, &bytes[..]).map_err(io(&path))?;
+        write_policy(&dir, policy)?;
     }
     for f in ["config.toml", "checkpoint/config.toml"] {
         let from = run_dir.join(f);

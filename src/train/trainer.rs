@@ -8,7 +8,6 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::StepResult;
 use dual_arm_env::hindsight::{ArmTransitionPoses, ToolPose};
 use dual_arm_env::observation::ObservationSpec;
@@ -306,18 +305,17 @@ pub fn train(
             }
         }
         let curriculum = *venv.curriculum();
+        let relabelling = [ArmSide::Right, ArmSide::Left].map(|side| Relabelling {
+            relabels: t.hindsight_relabels,
+            arm: robot.arm(side),
+            spec: &spec,
+            env: env_cfg,
+            curriculum: &curriculum,
+        });
         let results = venv.step(&buf.pairs)?;
         state.step += 1;
         for (i, r) in results.iter().enumerate() {
             let Some(r) = r else { continue };
-            let hindsight = Hindsight {
-                relabels: t.hindsight_relabels,
-                robot: &robot,
-                spec: &spec,
-                env: env_cfg,
-                curriculum: &curriculum,
-                tools_before: &tools_before[i],
-            };
             let obs = [&buf.obs[0], &buf.obs[1]].map(|o| &o[i * dim..(i + 1) * dim]);
             record_step(
                 &mut agents,
@@ -325,7 +323,7 @@ pub fn train(
                 i,
                 (obs, &buf.pairs[i]),
                 r,
-                &hindsight,
+                (&relabelling, &tools_before[i]),
                 &mut log,
             )
             .map_err(io_error(run_dir))?;
@@ -508,26 +506,16 @@ fn saved_config_toml(config: &TrainConfig, run_dir: &Path, folder: &Path) -> Str
     }
 }
 
-/// What hindsight relabelling needs for one environment's step (`relabels` 0: off).
-struct Hindsight<'a> {
-    relabels: usize,
-    robot: &'a DualArmRobot,
-    spec: &'a ObservationSpec,
-    env: &'a dual_arm_env::config::EnvConfig,
-    curriculum: &'a Curriculum,
-    /// Right and left tool poses before the cycle.
-    tools_before: &'a [ToolPose; 2],
-}
-
 /// Stores environment `i`'s transitions — from `obs` (right, left) with `actions` — and, where an
-/// arm's part of the round ended, their hindsight copies; closes the round when it ended.
+/// arm's part of the round ended, their hindsight copies (`how`, per arm, with the tool poses
+/// before the cycle); closes the round when it ended.
 fn record_step(
     agents: &mut DualAgents,
     state: &mut LoopState,
     i: usize,
     (obs, actions): ([&[f32]; 2], &[[f32; 8]; 2]),
     r: &StepResult,
-    hindsight: &Hindsight,
+    (how, tools_before): (&[Relabelling; 2], &[ToolPose; 2]),
     log: &mut MetricsLog,
 ) -> std::io::Result<()> {
     let progress = &mut state.rounds_in_progress[i];
@@ -558,7 +546,7 @@ fn record_step(
             )
             .map_err(std::io::Error::other)?;
         state.transitions[a] += 1;
-        if hindsight.relabels == 0 {
+        if how[a].relabels == 0 {
             continue;
         }
         let episode = &mut state.hindsight[i][a];
@@ -568,22 +556,15 @@ fn record_step(
             next_obs,
             step.truncated,
             ArmTransitionPoses {
-                before: hindsight.tools_before[a],
+                before: tools_before[a],
                 after: step.tool,
                 joints_after: step.joints_rad,
                 event: step.events.any(),
             },
         );
         if step.terminated || step.truncated || r.round_ended {
-            let how = Relabelling {
-                relabels: hindsight.relabels,
-                arm: hindsight.robot.arm([ArmSide::Right, ArmSide::Left][a]),
-                spec: hindsight.spec,
-                env: hindsight.env,
-                curriculum: hindsight.curriculum,
-            };
             episode
-                .relabel_into(&how, &mut state.rng_actions, agent.replay_mut(), i)
+                .relabel_into(&how[a], &mut state.rng_actions, agent.replay_mut(), i)
                 .map_err(std::io::Error::other)?;
         }
     }
