@@ -6,6 +6,7 @@ pub mod alloc_count;
 pub mod capsule;
 pub mod collision;
 pub mod config;
+pub mod config_file;
 pub mod curriculum;
 pub mod env;
 pub mod hindsight;

@@ -1,10 +1,11 @@
 //! `TrainConfig`: a whole config file — `[robot]`, `[env]`, `[sac]`, `[train]` — parsed strictly,
 //! validated, with paths resolved relative to the file.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use dual_arm_env::RobotConfig;
 use dual_arm_env::config::EnvConfig;
+use dual_arm_env::config_file::{self, ConfigFileError};
 use dual_arm_env::observation::ObservationSpec;
 use serde::{Deserialize, Serialize};
 
@@ -70,81 +71,25 @@ pub struct TrainConfig {
     pub train: TrainSection,
 }
 
-/// A config file that cannot be used; every variant names the file.
-#[derive(Debug, thiserror::Error)]
-pub enum TrainConfigError {
-    /// The file cannot be read.
-    #[error("config {path}: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The OS error.
-        source: std::io::Error,
-    },
-    /// The TOML does not parse into a config (unknown key, wrong type, missing `[robot]`).
-    #[error("config {path}: {message}")]
-    Parse {
-        /// The file.
-        path: PathBuf,
-        /// The parser's message, naming the key and line.
-        message: String,
-    },
-    /// A value is out of range.
-    #[error("config {path}: {message}")]
-    Invalid {
-        /// The file.
-        path: PathBuf,
-        /// Names the key and value.
-        message: String,
-    },
-    /// The role map the config names does not load.
-    #[error("config {path}: robot.role_map: {source}")]
-    Robot {
-        /// The config file.
-        path: PathBuf,
-        /// Why the robot does not load.
-        source: Box<dual_arm_env::RobotError>,
-    },
-}
+/// A config file that cannot be used: the environment's loader's error, which names the file.
+pub type TrainConfigError = ConfigFileError;
 
 impl TrainConfig {
     /// Reads, parses and validates a config file; `robot.role_map` comes back resolved
     /// against the file's folder.
     pub fn load(path: &Path) -> Result<Self, TrainConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| TrainConfigError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        Self::from_toml_str(&text, path)
+        Self::from_toml_str(&config_file::read(path)?, path)
     }
 
     /// As [`Self::load`], from text that came from `path`.
     pub fn from_toml_str(text: &str, path: &Path) -> Result<Self, TrainConfigError> {
-        let mut config: Self = toml::from_str(text).map_err(|e| TrainConfigError::Parse {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
-        if config.robot.role_map.is_relative() {
-            let dir = path.parent().unwrap_or(Path::new("."));
-            config.robot.role_map = dir.join(&config.robot.role_map);
-        }
-        // Absolute, so that the config saved with a run resolves from any directory.
-        if let Ok(abs) = std::fs::canonicalize(&config.robot.role_map) {
-            config.robot.role_map = abs;
-        }
+        let mut config: Self =
+            toml::from_str(text).map_err(|e| ConfigFileError::parse(path, &e))?;
+        // The same resolution and checks as the environment's own loader (Python package).
+        config.robot = config_file::check_robot_and_env(config.robot, &config.env, path)?;
         config
             .validate()
-            .map_err(|message| TrainConfigError::Invalid {
-                path: path.to_path_buf(),
-                message,
-            })?;
-        // Fail here, naming this file and key, rather than deep inside a run.
-        dual_arm_env::DualArmRobot::load(&config.robot.role_map).map_err(|source| {
-            TrainConfigError::Robot {
-                path: path.to_path_buf(),
-                source: Box::new(source),
-            }
-        })?;
+            .map_err(|message| ConfigFileError::invalid(path, message))?;
         Ok(config)
     }
 

@@ -1,0 +1,185 @@
+//! `ConfigFile`: the parts of a config file the environment reads — `[robot]` and `[env]` —
+//! parsed strictly, validated, the role map resolved against the file's folder and loaded once so
+//! that a bad robot fails here, naming the file. The one loader behind `train`, `evaluate`,
+//! `export` and the Python package; `[sac]` and `[train]` belong to the learner, which checks them.
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use crate::config::EnvConfig;
+use crate::robot::{DualArmRobot, RobotConfig, RobotError};
+
+/// A config file that cannot be used; every variant names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigFileError {
+    /// The file cannot be read.
+    #[error("config {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// The TOML does not parse into a config (unknown key, wrong type, missing `[robot]`).
+    #[error("config {path}: {message}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// The parser's message, naming the key and line.
+        message: String,
+    },
+    /// A value is out of range.
+    #[error("config {path}: {message}")]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// Names the key and value.
+        message: String,
+    },
+    /// The role map the config names does not load.
+    #[error("config {path}: robot.role_map: {source}")]
+    Robot {
+        /// The config file.
+        path: PathBuf,
+        /// Why the robot does not load.
+        source: Box<RobotError>,
+    },
+}
+
+impl ConfigFileError {
+    /// A parse error of the text that came from `path`.
+    pub fn parse(path: &Path, error: &toml::de::Error) -> Self {
+        Self::Parse {
+            path: path.to_path_buf(),
+            message: error.to_string(),
+        }
+    }
+
+    /// An out-of-range value in the file at `path`.
+    pub fn invalid(path: &Path, message: impl ToString) -> Self {
+        Self::Invalid {
+            path: path.to_path_buf(),
+            message: message.to_string(),
+        }
+    }
+}
+
+/// The environment's view of a config file.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConfigFile {
+    /// The robot; `role_map` resolved (absolute where the file exists).
+    pub robot: RobotConfig,
+    /// The environment.
+    #[serde(default)]
+    pub env: EnvConfig,
+    /// The learner's table, not read here (its keys are checked by `train`).
+    #[serde(default, rename = "sac")]
+    _sac: Option<toml::Table>,
+    /// The training loop's table, not read here.
+    #[serde(default, rename = "train")]
+    _train: Option<toml::Table>,
+}
+
+impl ConfigFile {
+    /// Reads, parses and validates `[robot]` and `[env]` of a config file.
+    pub fn load(path: &Path) -> Result<Self, ConfigFileError> {
+        Self::from_toml_str(&read(path)?, path)
+    }
+
+    /// As [`Self::load`], from text that came from `path`.
+    pub fn from_toml_str(text: &str, path: &Path) -> Result<Self, ConfigFileError> {
+        let mut file: Self = toml::from_str(text).map_err(|e| ConfigFileError::parse(path, &e))?;
+        file.robot = check_robot_and_env(file.robot, &file.env, path)?;
+        Ok(file)
+    }
+
+    /// Loads the robot the file names.
+    pub fn load_robot(&self) -> Result<DualArmRobot, ConfigFileError> {
+        DualArmRobot::load(&self.robot.role_map).map_err(|source| ConfigFileError::Robot {
+            path: self.robot.role_map.clone(),
+            source: Box::new(source),
+        })
+    }
+}
+
+/// Reads a config file's text; the error names the file.
+pub fn read(path: &Path) -> Result<String, ConfigFileError> {
+    std::fs::read_to_string(path).map_err(|source| ConfigFileError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// The checks every loader of the file at `path` shares: `robot.role_map` resolved against the
+/// file's folder (absolute, so that a config saved with a run resolves from any directory),
+/// `[env]`'s ranges, and the robot loaded once so that it fails here rather than deep in a run.
+pub fn check_robot_and_env(
+    mut robot: RobotConfig,
+    env: &EnvConfig,
+    path: &Path,
+) -> Result<RobotConfig, ConfigFileError> {
+    if robot.role_map.is_relative() {
+        let dir = path.parent().unwrap_or(Path::new("."));
+        robot.role_map = dir.join(&robot.role_map);
+    }
+    if let Ok(abs) = std::fs::canonicalize(&robot.role_map) {
+        robot.role_map = abs;
+    }
+    env.validate()
+        .map_err(|e| ConfigFileError::invalid(path, e))?;
+    DualArmRobot::load(&robot.role_map).map_err(|source| ConfigFileError::Robot {
+        path: path.to_path_buf(),
+        source: Box::new(source),
+    })?;
+    Ok(robot)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn configs() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs")
+    }
+
+    #[test]
+    fn the_default_config_loads_and_its_robot_resolves() {
+        let file = ConfigFile::load(&configs().join("default.toml")).unwrap();
+        assert!(file.robot.role_map.is_absolute());
+        assert!(file.robot.role_map.ends_with("models/dual_arm.toml"));
+        assert_eq!(file.env.num_envs, 4);
+        assert_eq!(file.env.max_steps, 1000);
+        file.load_robot().unwrap();
+    }
+
+    #[test]
+    fn errors_name_the_file_and_the_key() {
+        let path = configs().join("default.toml");
+        let text = std::fs::read_to_string(&path).unwrap();
+        let unknown = text.replace("max_steps = 1000", "max_stepz = 1000");
+        let e = ConfigFile::from_toml_str(&unknown, &path)
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with(&format!("config {}:", path.display())), "{e}");
+        assert!(e.contains("unknown field `max_stepz`"), "{e}");
+        let top = format!("{text}\n[trian]\nseed = 1\n");
+        let e = ConfigFile::from_toml_str(&top, &path)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("unknown field `trian`"), "{e}");
+        let range = text.replace("max_steps = 1000", "max_steps = 0");
+        let e = ConfigFile::from_toml_str(&range, &path)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("env.max_steps = 0"), "{e}");
+        let robot = text.replace("../models/dual_arm.toml", "../models/none.toml");
+        let e = ConfigFile::from_toml_str(&robot, &path)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("robot.role_map"), "{e}");
+        let missing = ConfigFile::load(&configs().join("missing.toml"));
+        assert!(matches!(missing, Err(ConfigFileError::Io { .. })));
+    }
+}
