@@ -1,0 +1,166 @@
+//! Writes a `VecEnv` trajectory (actions and everything the environment returned) for the Python
+//! package's parity test, `python/tests/test_parity.py`, which replays the actions through
+//! `dual_arm_env.VecEnv` and requires bit-identical results. The file lands in Cargo's
+//! `CARGO_TARGET_TMPDIR` (`<target>/tmp/python_parity_{vec,single}.json`), where the Python test looks.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use dual_arm_env::config_file::ConfigFile;
+use dual_arm_env::env::ArmStep;
+use dual_arm_env::planners::{Command, Planner, WorkspaceLinear};
+use dual_arm_env::vec_env::VecEnv;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde_json::{Value, json};
+
+const SEED: u64 = 11;
+const MAX_STEPS: usize = 300;
+const STEPS: usize = 700;
+
+/// How one environment of the trajectory acts.
+#[derive(Clone, Copy)]
+enum Driver {
+    /// The workspace-linear line: reaches (terminations, waits, curriculum).
+    Line,
+    /// Uniform random actions: events and truncations.
+    Random,
+    /// The line through noise.
+    NoisyLine,
+}
+
+/// Totals of what a trajectory exercised.
+#[derive(Default)]
+struct Counts {
+    terminated: usize,
+    truncated: usize,
+    ended: usize,
+    events: usize,
+}
+
+fn observations(v: &VecEnv) -> Value {
+    let rows: Vec<Value> = v
+        .envs()
+        .iter()
+        .map(|e| {
+            json!([
+                e.observation(dual_arm_env::ArmSide::Right),
+                e.observation(dual_arm_env::ArmSide::Left)
+            ])
+        })
+        .collect();
+    Value::Array(rows)
+}
+
+fn events(a: &ArmStep) -> [bool; 4] {
+    let e = a.events;
+    [e.self_collision, e.joint_limit, e.reach, e.singularity]
+}
+
+/// Steps a `VecEnv` of `drivers.len()` environments and writes `<target>/tmp/<name>`.
+fn write_trajectory(name: &str, drivers: &[Driver]) -> Counts {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/default.toml");
+    let mut file = ConfigFile::load(&path).unwrap();
+    file.env.num_envs = drivers.len();
+    file.env.max_steps = MAX_STEPS;
+    let robot = Arc::new(file.load_robot().unwrap());
+    let mut v = VecEnv::new(robot, &file.env, SEED).unwrap();
+    let mut planner = WorkspaceLinear::default();
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let initial = observations(&v);
+    let mut steps = Vec::with_capacity(STEPS);
+    let mut counts = Counts::default();
+    for _ in 0..STEPS {
+        let actions: Vec<[[f32; 8]; 2]> = v
+            .envs()
+            .iter()
+            .enumerate()
+            .map(|(i, e)| {
+                let Command::Actions(line) = planner.command(e) else {
+                    unreachable!("workspace-linear commands tool actions")
+                };
+                let noise = |a: [f32; 8], rng: &mut ChaCha8Rng, s: f32| {
+                    a.map(|x| (x + s * rng.random_range(-1.0f32..=1.0)).clamp(-1.0, 1.0))
+                };
+                match drivers[i] {
+                    Driver::Line => line,
+                    Driver::Random => [
+                        noise([0.0; 8], &mut rng, 1.0),
+                        noise([0.0; 8], &mut rng, 1.0),
+                    ],
+                    Driver::NoisyLine => {
+                        [noise(line[0], &mut rng, 0.5), noise(line[1], &mut rng, 0.5)]
+                    }
+                }
+            })
+            .collect();
+        let results: Vec<_> = v
+            .step(&actions)
+            .unwrap()
+            .iter()
+            .flatten()
+            .copied()
+            .collect();
+        let arm = |f: &dyn Fn(&ArmStep) -> Value| -> Value {
+            Value::Array(
+                results
+                    .iter()
+                    .map(|r| json!([f(&r.right), f(&r.left)]))
+                    .collect(),
+            )
+        };
+        for r in &results {
+            for a in [&r.right, &r.left] {
+                counts.terminated += usize::from(a.terminated);
+                counts.truncated += usize::from(a.truncated);
+                counts.events += usize::from(a.events.any());
+            }
+            counts.ended += usize::from(r.round_ended);
+        }
+        steps.push(json!({
+            "actions": actions,
+            "observations": observations(&v),
+            "final_observations": arm(&|a| json!(&a.observation[..55])),
+            "rewards": arm(&|a| json!(a.reward)),
+            "terminated": arm(&|a| json!(a.terminated)),
+            "truncated": arm(&|a| json!(a.truncated)),
+            "active": arm(&|a| json!(a.active)),
+            "held": arm(&|a| json!(a.held)),
+            "events": arm(&|a| json!(events(a))),
+            "round_ended": results.iter().map(|r| r.round_ended).collect::<Vec<_>>(),
+        }));
+    }
+    let out = json!({
+        "config": std::fs::canonicalize(&path).unwrap(),
+        "seed": SEED,
+        "num_envs": drivers.len(),
+        "max_steps": MAX_STEPS,
+        "initial_observations": initial,
+        "curriculum_rounds_completed": v.curriculum().rounds_completed,
+        "steps": steps,
+    });
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    std::fs::create_dir_all(dir).unwrap();
+    // Written whole, then renamed: a reader never sees half a file.
+    let tmp = dir.join(format!("{name}.tmp"));
+    std::fs::write(&tmp, serde_json::to_vec(&out).unwrap()).unwrap();
+    std::fs::rename(&tmp, dir.join(name)).unwrap();
+    counts
+}
+
+#[test]
+fn write_vec_env_trajectories_for_the_python_parity_test() {
+    // Both must exercise what the Python side has to get right.
+    let c = write_trajectory(
+        "python_parity_vec.json",
+        &[Driver::Line, Driver::Random, Driver::NoisyLine],
+    );
+    assert!(c.terminated >= 2, "{} terminations", c.terminated);
+    assert!(c.truncated >= 2, "{} truncations", c.truncated);
+    assert!(c.ended >= 3, "{} round ends", c.ended);
+    assert!(c.events >= 10, "{} arm-cycles with events", c.events);
+    // One environment: its curriculum is the Python `parallel_env`'s, round after round.
+    let c = write_trajectory("python_parity_single.json", &[Driver::NoisyLine]);
+    assert!(c.terminated >= 2, "{} terminations", c.terminated);
+    assert!(c.ended >= 2, "{} round ends", c.ended);
+}

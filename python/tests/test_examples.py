@@ -1,0 +1,38 @@
+"""The SB3 and RLlib examples run end to end for a few hundred steps (smoke)."""
+
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
+from conftest import DEFAULT, REPO
+
+EXAMPLES = REPO / "python" / "examples"
+
+
+def test_sb3_sac_learns_for_a_few_hundred_steps_and_writes_metrics(tmp_path):
+    out = subprocess.run(
+        [sys.executable, str(EXAMPLES / "sb3_sac.py"), "--config", DEFAULT, "--steps", "400",
+         "--warmup-steps", "100", "--log-every", "100", "--out", str(tmp_path)],
+        capture_output=True, text=True, timeout=600,
+    )
+    assert out.returncode == 0, out.stderr
+    assert "hindsight" in out.stderr  # default.toml's HER is named as not carried over
+    rows = list(csv.DictReader(open(tmp_path / "metrics.csv")))
+    assert [int(r["step"]) for r in rows] == [100, 200, 300, 400]
+    # 4 envs x 2 arms x 400 steps, every arm active (no round ends this early, 1 000-cycle rounds).
+    assert int(rows[-1]["transitions_right"]) == 1600 and int(rows[-1]["transitions_left"]) == 1600
+    # update_every = 2 in default.toml: one gradient step per model every 2 steps after warm-up.
+    assert int(rows[-1]["updates"]) == 150
+
+
+def test_rllib_ppo_runs_one_iteration_with_two_policies():
+    out = subprocess.run(
+        [sys.executable, str(EXAMPLES / "rllib_ppo.py"), "--config", DEFAULT, "--iterations", "1",
+         "--batch", "400", "--minibatch", "100", "--max-steps", "100"],
+        capture_output=True, text=True, timeout=600,
+    )
+    assert out.returncode == 0, out.stderr[-3000:]
+    line = [l for l in out.stdout.splitlines() if l.startswith("iteration 1:")]
+    assert line, out.stdout
+    assert "'left'" in line[0] and "'right'" in line[0]
