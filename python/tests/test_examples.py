@@ -1,11 +1,13 @@
-"""The SB3 and RLlib examples run end to end for a few hundred steps (smoke)."""
+"""The examples (SB3 SAC, RLlib PPO, ONNX policies) run end to end, briefly (smoke)."""
 
 import csv
 import subprocess
 import sys
 from pathlib import Path
 
-from conftest import DEFAULT, REPO
+import pytest
+
+from conftest import DEFAULT, REPO, target_dir
 
 EXAMPLES = REPO / "python" / "examples"
 
@@ -36,3 +38,21 @@ def test_rllib_ppo_runs_one_iteration_with_two_policies():
     line = [l for l in out.stdout.splitlines() if l.startswith("iteration 1:")]
     assert line, out.stdout
     assert "'left'" in line[0] and "'right'" in line[0]
+
+
+def test_onnx_policy_runs_an_exported_bundle_in_the_python_env(tmp_path):
+    export = target_dir() / "release" / "export"
+    if not export.exists():
+        pytest.fail(f"{export} missing: run `cargo test --release --workspace` first (README)")
+    bundle = tmp_path / "bundle"
+    out = subprocess.run(
+        [str(export), "--checkpoint", str(REPO / "checkpoints" / "default-cpu"), "--out", str(bundle), "--onnx"],
+        capture_output=True, text=True, timeout=300,
+    )
+    assert out.returncode == 0, out.stderr
+    out = subprocess.run(
+        [sys.executable, str(EXAMPLES / "onnx_policy.py"), str(bundle), "--rounds", "4", "--max-steps", "300"],
+        capture_output=True, text=True, timeout=300,
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.startswith("4 rounds: both reached "), out.stdout
