@@ -68,6 +68,7 @@ fn write_trajectory(name: &str, drivers: &[Driver]) -> Counts {
     let mut planner = WorkspaceLinear::default();
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let initial = observations(&v);
+    let dim = v.envs()[0].spec().dim();
     let mut steps = Vec::with_capacity(STEPS);
     let mut counts = Counts::default();
     for _ in 0..STEPS {
@@ -120,7 +121,7 @@ fn write_trajectory(name: &str, drivers: &[Driver]) -> Counts {
         steps.push(json!({
             "actions": actions,
             "observations": observations(&v),
-            "final_observations": arm(&|a| json!(&a.observation[..55])),
+            "final_observations": arm(&|a| json!(&a.observation[..dim])),
             "rewards": arm(&|a| json!(a.reward)),
             "terminated": arm(&|a| json!(a.terminated)),
             "truncated": arm(&|a| json!(a.truncated)),

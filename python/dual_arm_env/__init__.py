@@ -14,7 +14,6 @@ through the same loader, so a bad key gives the same message as from ``train``.
 
 from __future__ import annotations
 
-import functools
 from typing import Any, Dict, Optional
 
 import numpy as np
@@ -79,18 +78,19 @@ class DualArmParallelEnv(ParallelEnv):
         self.render_mode = render_mode
         self.possible_agents = list(AGENTS)
         self.agents: list = []
-        self._spec = self._env.spec()
         self.max_steps = self._env.max_steps
+        # One space object per agent, returned by every call (PettingZoo's convention).
+        spec = self._env.spec()
+        self.observation_spaces = {a: _observation_space(spec) for a in AGENTS}
+        self.action_spaces = {a: _action_space() for a in AGENTS}
 
-    @functools.lru_cache(maxsize=None)
     def observation_space(self, agent: str) -> spaces.Box:
         self._check_agent(agent)
-        return _observation_space(self._spec)
+        return self.observation_spaces[agent]
 
-    @functools.lru_cache(maxsize=None)
     def action_space(self, agent: str) -> spaces.Box:
         self._check_agent(agent)
-        return _action_space()
+        return self.action_spaces[agent]
 
     def _check_agent(self, agent: str) -> None:
         if agent not in AGENTS:
@@ -178,7 +178,8 @@ class VecEnv:
     ``(num_envs, 2, obs_dim)`` (the next round's where a round ended), the rest ``(num_envs, 2)``;
     ``infos`` holds arrays: ``events`` ``(num_envs, 2, 4)`` in :data:`EVENTS` order,
     ``final_observations`` (each arm's s′, before any reset), ``active`` (the arm acted: a
-    transition; false while it waits, reached), ``held`` and ``round_ended`` ``(num_envs,)``.
+    transition; false while it waits, reached — its reward is still computed then, so mask
+    learning data with ``active``), ``held`` and ``round_ended`` ``(num_envs,)``.
     """
 
     def __init__(self, num_envs: int, config: str = DEFAULT_CONFIG, seed: int = 0, **overrides: Any) -> None:

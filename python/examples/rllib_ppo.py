@@ -32,11 +32,12 @@ except ModuleNotFoundError:  # Python < 3.11
     import tomli as tomllib
 
 
-def make_env(env_config: dict):
+def make_env(env_config):
     overrides = dict(env_config.get("overrides", {}))
-    return ParallelPettingZooEnv(
-        dual_arm_env.parallel_env(env_config["config"], seed=int(env_config.get("seed", 0)), **overrides)
-    )
+    # A seed per rollout worker and sub-environment, so that they do not replay the same tasks.
+    index = 1000 * getattr(env_config, "worker_index", 0) + getattr(env_config, "vector_index", 0)
+    seed = int(env_config.get("seed", 0)) + index
+    return ParallelPettingZooEnv(dual_arm_env.parallel_env(env_config["config"], seed=seed, **overrides))
 
 
 def main(argv=None) -> int:

@@ -79,10 +79,17 @@ COLUMNS = [
 ]
 
 
+def merged(defaults: dict, given: dict) -> dict:
+    """`given` over `defaults`, table by table (a partial `policy = { hidden_width = 512 }` keeps
+    the default `hidden_layers`)."""
+    out = dict(defaults)
+    for k, v in given.items():
+        out[k] = merged(defaults[k], v) if isinstance(v, dict) and isinstance(defaults.get(k), dict) else v
+    return out
+
+
 def section(config: dict, name: str) -> dict:
-    merged = dict(RUST_DEFAULTS[name])
-    merged.update(config.get(name, {}))
-    return merged
+    return merged(RUST_DEFAULTS[name], config.get(name, {}))
 
 
 class SpacesOnly(gym.Env):

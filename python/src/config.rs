@@ -1,6 +1,6 @@
 //! Config files from Python: the TOML file `train` reads, `[env]` keys overridden by keyword
 //! arguments, through `dual_arm_env::config_file` (the one loader); its errors as `ConfigError`
-//! with the whole cause chain, as `train` prints it.
+//! with the whole cause chain, as `train` prints it (`report::error_chain`).
 
 use std::path::Path;
 use std::sync::Arc;
@@ -8,6 +8,7 @@ use std::sync::Arc;
 use dual_arm_env::DualArmRobot;
 use dual_arm_env::config_file::{self, ConfigFile};
 use dual_arm_env::observation::ObservationSpec;
+use dual_arm_env::report::error_chain;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
@@ -19,20 +20,26 @@ pyo3::create_exception!(
     "A config file (or an override) that cannot be used; the message names the file and key."
 );
 
-/// A Python value as a TOML value (overrides of `[env]` keys).
+/// A Python value as a TOML value (overrides of `[env]` keys); NumPy scalars count as numbers.
 fn to_toml(key: &str, value: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     // bool before int: Python's bool is an int.
     if let Ok(b) = value.cast::<PyBool>() {
         return Ok(toml::Value::Boolean(b.is_true()));
     }
-    if value.is_instance_of::<PyInt>() {
-        return Ok(toml::Value::Integer(value.extract()?));
-    }
-    if value.is_instance_of::<PyFloat>() {
-        return Ok(toml::Value::Float(value.extract()?));
-    }
     if let Ok(s) = value.cast::<PyString>() {
         return Ok(toml::Value::String(s.extract::<String>()?));
+    }
+    let not_a_float = !value.is_instance_of::<PyFloat>();
+    if value.is_instance_of::<PyInt>() || (not_a_float && value.hasattr("__index__")?) {
+        let i = value.call_method0("__index__")?;
+        return i.extract::<i64>().map(toml::Value::Integer).map_err(|_| {
+            ConfigError::new_err(format!(
+                "override env.{key} = {i}: does not fit a 64-bit integer"
+            ))
+        });
+    }
+    if value.is_instance_of::<PyFloat>() || value.hasattr("__float__")? {
+        return Ok(toml::Value::Float(value.extract()?));
     }
     if value.is_instance_of::<PyList>() || value.is_instance_of::<PyTuple>() {
         let items = value
@@ -71,70 +78,45 @@ fn merge(table: &mut toml::Table, key: &str, value: toml::Value) {
     }
 }
 
-/// The config file at `path` with `overrides` applied to its `[env]` table, through the one
-/// loader; also returns the robot.
+/// The config file at `path` through the one loader, then `overrides` applied to its `[env]`
+/// table and `num_envs` set; also returns the robot. The file is checked as written first, so its
+/// errors are word for word `train`'s; an override's error says it came from an override.
 pub fn load(
     path: &str,
     overrides: Option<&Bound<'_, PyDict>>,
     num_envs: Option<usize>,
 ) -> PyResult<(ConfigFile, Arc<DualArmRobot>)> {
     let path = Path::new(path);
-    let err = |e: config_file::ConfigFileError| ConfigError::new_err(with_causes(&e));
+    let err = |e: config_file::ConfigFileError| ConfigError::new_err(error_chain(&e));
     let text = config_file::read(path).map_err(err)?;
-    let mut env_overrides = toml::Table::new();
-    if let Some(d) = overrides {
+    let mut file = ConfigFile::from_toml_str(&text, path).map_err(err)?;
+    let from_overrides = |e: &dyn std::fmt::Display| {
+        ConfigError::new_err(format!(
+            "config {}: keyword overrides of [env]: {e}",
+            path.display()
+        ))
+    };
+    if let Some(d) = overrides.filter(|d| !d.is_empty()) {
+        let toml::Value::Table(mut env) =
+            toml::Value::try_from(&file.env).map_err(|e| from_overrides(&e))?
+        else {
+            unreachable!("EnvConfig serialises as a table")
+        };
         for (k, v) in d.iter() {
             let k: String = k.extract()?;
             let v = to_toml(&k, &v)?;
-            env_overrides.insert(k, v);
+            merge(&mut env, &k, v);
         }
+        file.env = toml::Value::Table(env)
+            .try_into()
+            .map_err(|e| from_overrides(&e))?;
     }
     if let Some(n) = num_envs {
-        let n = i64::try_from(n).map_err(|_| ConfigError::new_err("num_envs is too large"))?;
-        env_overrides.insert("num_envs".to_string(), toml::Value::Integer(n));
+        file.env.num_envs = n;
     }
-    // Without overrides the file's own text is parsed, so errors are word for word `train`'s.
-    let file = if env_overrides.is_empty() {
-        ConfigFile::from_toml_str(&text, path)
-    } else {
-        let mut table: toml::Table = toml::from_str(&text)
-            .map_err(|e| err(config_file::ConfigFileError::parse(path, &e)))?;
-        let env = table
-            .entry("env")
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        let toml::Value::Table(env) = env else {
-            return Err(ConfigError::new_err(format!(
-                "config {}: env is not a table",
-                path.display()
-            )));
-        };
-        for (k, v) in env_overrides {
-            merge(env, &k, v);
-        }
-        let text = toml::to_string(&table).map_err(|e| {
-            ConfigError::new_err(format!("config {}: overrides: {e}", path.display()))
-        })?;
-        ConfigFile::from_toml_str(&text, path)
-    }
-    .map_err(err)?;
+    file.env.validate().map_err(|e| from_overrides(&e))?;
     let robot = file.load_robot().map_err(err)?;
     Ok((file, Arc::new(robot)))
-}
-
-/// An error's message followed by its causes' (e.g. the TOML parser's line and key behind "invalid
-/// TOML"), as `train` prints them.
-pub fn with_causes(e: &dyn std::error::Error) -> String {
-    let mut message = e.to_string();
-    let mut source = e.source();
-    while let Some(s) = source {
-        // thiserror's `{source}` already shows the first cause in most messages.
-        let text = s.to_string();
-        if !message.ends_with(&text) {
-            message.push_str(&format!(": {text}"));
-        }
-        source = s.source();
-    }
-    message
 }
 
 /// Fails like any other bad input of the module (for the tests of the exception path).

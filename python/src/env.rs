@@ -29,8 +29,9 @@ pub struct Env {
 
 #[pymethods]
 impl Env {
-    /// `Env(config, seed, overrides)`: the same environment as environment 0 of a Rust `VecEnv`
-    /// built from this config and seed.
+    /// `Env(config, seed, overrides)`: the same environment as a one-environment Rust `VecEnv`
+    /// built from this config and seed (with more environments, as its environment 0 until the
+    /// shared curriculum first moves).
     #[new]
     #[pyo3(signature = (config, seed = 0, overrides = None))]
     fn new(config: &str, seed: u64, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
@@ -60,14 +61,16 @@ impl Env {
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
         match seed {
             Some(seed) => {
-                self.curriculum = Curriculum::new(self.config.curriculum);
+                // Both replaced only once the new environment exists.
+                let curriculum = Curriculum::new(self.config.curriculum);
                 self.env = DualArmEnv::new(
                     Arc::clone(&self.robot),
                     &self.config,
                     vec_env::env_seed(seed, 0),
-                    self.curriculum.range,
+                    curriculum.range,
                 )
                 .map_err(env_error)?;
+                self.curriculum = curriculum;
             }
             None => self.env.reset(self.curriculum.range).map_err(env_error)?,
         }

@@ -1,5 +1,5 @@
 //! `render`: both arms' capsules as an image, a top view (x–y, seen from above) beside a front
-//! view (y–z, seen along −x). Orthographic, painter's order by depth, flat colours with a rim
+//! view (y–z, seen from +x, looking along −x). Orthographic, painter's order by depth, flat colours with a rim
 //! darkened by the distance to the core segment, so that overlapping links stay readable.
 
 use dual_arm_env::env::DualArmEnv;
@@ -43,7 +43,7 @@ pub fn render(env: &DualArmEnv, height: usize) -> Array3<u8> {
     for (v, (axes, depth)) in VIEWS.into_iter().enumerate() {
         let x0 = v * height;
         // Top view: +y to the left on the image (seen from above, x forward = up). Front view:
-        // seen from the front (−x), +y to the right.
+        // seen from +x, +y to the right.
         let flip = if v == 0 { -1.0 } else { 1.0 };
         let to_px = |p: &nalgebra::Point3<f64>| {
             let u = flip * (p[axes[0]] - centre[axes[0]]) * scale + height as f64 / 2.0;
@@ -51,11 +51,11 @@ pub fn render(env: &DualArmEnv, height: usize) -> Array3<u8> {
             (u, w)
         };
         let mut order: Vec<usize> = (0..capsules.len()).collect();
-        // Farthest first; depth is toward the viewer (+z from above, −x from the front).
-        let sign = if v == 0 { 1.0 } else { -1.0 };
+        // Farthest first: both viewers look down their depth axis from its + side (from +z above,
+        // from +x in front), so the smallest depth is drawn first.
         order.sort_by(|&a, &b| {
-            let da = sign * (capsules[a].0.a[depth] + capsules[a].0.b[depth]);
-            let db = sign * (capsules[b].0.a[depth] + capsules[b].0.b[depth]);
+            let da = capsules[a].0.a[depth] + capsules[a].0.b[depth];
+            let db = capsules[b].0.a[depth] + capsules[b].0.b[depth];
             da.total_cmp(&db)
         });
         for k in order {

@@ -78,18 +78,21 @@ def test_truncation_after_max_steps_and_infos():
 def test_same_seed_same_rounds_and_reset_seed_restarts():
     def run(env, n=150):
         obs, _ = env.reset(seed=9)
-        out = [obs["right"]]
+        out = [np.concatenate([obs["right"], obs["left"]])]
         rng = np.random.default_rng(1)
         for _ in range(n):
+            if not env.agents:
+                break
             obs, r, *_ = env.step({a: rng.uniform(-1, 1, 8).astype(np.float32) for a in env.agents})
-            out.append(obs["right"])
+            out.append(np.concatenate([obs.get("right", np.zeros(55)), obs.get("left", np.zeros(55))]))
         return np.array(out)
 
     a = run(dual_arm_env.parallel_env(DEFAULT, seed=0))
     b = run(dual_arm_env.parallel_env(DEFAULT, seed=123))
     assert np.array_equal(a, b)
+    assert len(a) > 100
     c = dual_arm_env.parallel_env(DEFAULT, seed=0)
-    assert not np.array_equal(c.reset(seed=10)[0]["right"], a[0])
+    assert not np.array_equal(c.reset(seed=10)[0]["right"], a[0][:55])
 
 
 def test_render_shows_both_arms_and_the_targets():

@@ -35,11 +35,16 @@ def test_nan_actions_name_the_arm():
     bad[2] = np.nan
     with pytest.raises(ValueError, match="Left arm action .* is not finite"):
         env.step({"right": np.zeros(8), "left": bad})
-    vec = dual_arm_env.VecEnv(2, DEFAULT)
+    vec = dual_arm_env.VecEnv(2, DEFAULT, max_steps=1)
+    before = vec._env.observations()
     actions = np.zeros((2, 2, 8), np.float32)
     actions[1, 0, 0] = np.inf
-    with pytest.raises(ValueError, match="Right arm action .* is not finite"):
+    with pytest.raises(ValueError, match="environment 1: Right arm action .* is not finite"):
         vec.step(actions)
+    # Nothing stepped: environment 0 is where it was and the next step runs (and resets).
+    assert np.array_equal(vec._env.observations(), before)
+    _, _, _, truncations, infos = vec.step(np.zeros((2, 2, 8), np.float32))
+    assert truncations.all() and infos["round_ended"].all()
 
 
 def _bad_config(tmp_path: Path, old: str, new: str) -> Path:
@@ -57,8 +62,12 @@ def test_unknown_key_gives_trains_own_message(tmp_path):
         dual_arm_env.parallel_env(str(path))
     message = str(e.value)
     assert message.startswith(f"config {path}:") and "unknown field `max_stepz`" in message
-    with pytest.raises(ValueError):  # ConfigError is a ValueError
+    with pytest.raises(ValueError) as vec_error:  # ConfigError is a ValueError
         dual_arm_env.VecEnv(2, str(path))
+    assert str(vec_error.value) == message
+    with pytest.raises(dual_arm_env.ConfigError) as with_override:
+        dual_arm_env.parallel_env(str(path), max_steps=50)
+    assert str(with_override.value) == message  # the file is checked as written first
     # The same words as `train` prints (the binary `cargo test --release` built).
     train = target_dir() / "release" / "train"
     if not train.exists():
@@ -77,6 +86,12 @@ def test_unknown_override_and_bad_values():
         dual_arm_env.parallel_env(DEFAULT, max_steps=0)
     with pytest.raises(dual_arm_env.ConfigError, match="not a TOML value"):
         dual_arm_env.parallel_env(DEFAULT, max_steps=None)
+    with pytest.raises(dual_arm_env.ConfigError, match="keyword overrides of \\[env\\]"):
+        dual_arm_env.parallel_env(DEFAULT, max_steps=-3)
+    with pytest.raises(dual_arm_env.ConfigError, match="does not fit a 64-bit integer"):
+        dual_arm_env.parallel_env(DEFAULT, max_steps=2**70)
+    # NumPy scalars are numbers.
+    assert dual_arm_env.parallel_env(DEFAULT, max_steps=np.int64(33)).max_steps == 33
     with pytest.raises(ValueError, match="num_envs"):
         dual_arm_env.VecEnv(0, DEFAULT)
 
