@@ -95,10 +95,11 @@ impl ConfigFile {
         Ok(file)
     }
 
-    /// Loads the robot the file names.
-    pub fn load_robot(&self) -> Result<DualArmRobot, ConfigFileError> {
+    /// Loads the robot the file at `config_path` names (the error names that file, as the
+    /// loader's).
+    pub fn load_robot(&self, config_path: &Path) -> Result<DualArmRobot, ConfigFileError> {
         DualArmRobot::load(&self.robot.role_map).map_err(|source| ConfigFileError::Robot {
-            path: self.robot.role_map.clone(),
+            path: config_path.to_path_buf(),
             source: Box::new(source),
         })
     }
@@ -151,7 +152,7 @@ mod tests {
         assert!(file.robot.role_map.ends_with("models/dual_arm.toml"));
         assert_eq!(file.env.num_envs, 4);
         assert_eq!(file.env.max_steps, 1000);
-        file.load_robot().unwrap();
+        file.load_robot(&configs().join("default.toml")).unwrap();
     }
 
     #[test]

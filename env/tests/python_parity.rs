@@ -63,7 +63,7 @@ fn write_trajectory(name: &str, drivers: &[Driver]) -> Counts {
     let mut file = ConfigFile::load(&path).unwrap();
     file.env.num_envs = drivers.len();
     file.env.max_steps = MAX_STEPS;
-    let robot = Arc::new(file.load_robot().unwrap());
+    let robot = Arc::new(file.load_robot(&path).unwrap());
     let mut v = VecEnv::new(robot, &file.env, SEED).unwrap();
     let mut planner = WorkspaceLinear::default();
     let mut rng = ChaCha8Rng::seed_from_u64(5);

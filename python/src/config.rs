@@ -115,7 +115,7 @@ pub fn load(
         file.env.num_envs = n;
     }
     file.env.validate().map_err(|e| from_overrides(&e))?;
-    let robot = file.load_robot().map_err(err)?;
+    let robot = file.load_robot(path).map_err(err)?;
     Ok((file, Arc::new(robot)))
 }
 
