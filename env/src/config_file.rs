@@ -83,25 +83,18 @@ pub struct ConfigFile {
 }
 
 impl ConfigFile {
-    /// Reads, parses and validates `[robot]` and `[env]` of a config file.
-    pub fn load(path: &Path) -> Result<Self, ConfigFileError> {
+    /// Reads, parses and validates `[robot]` and `[env]` of a config file; also returns the robot
+    /// it names.
+    pub fn load(path: &Path) -> Result<(Self, DualArmRobot), ConfigFileError> {
         Self::from_toml_str(&read(path)?, path)
     }
 
     /// As [`Self::load`], from text that came from `path`.
-    pub fn from_toml_str(text: &str, path: &Path) -> Result<Self, ConfigFileError> {
+    pub fn from_toml_str(text: &str, path: &Path) -> Result<(Self, DualArmRobot), ConfigFileError> {
         let mut file: Self = toml::from_str(text).map_err(|e| ConfigFileError::parse(path, &e))?;
-        file.robot = check_robot_and_env(file.robot, &file.env, path)?;
-        Ok(file)
-    }
-
-    /// Loads the robot the file at `config_path` names (the error names that file, as the
-    /// loader's).
-    pub fn load_robot(&self, config_path: &Path) -> Result<DualArmRobot, ConfigFileError> {
-        DualArmRobot::load(&self.robot.role_map).map_err(|source| ConfigFileError::Robot {
-            path: config_path.to_path_buf(),
-            source: Box::new(source),
-        })
+        let (robot_config, robot) = check_robot_and_env(file.robot, &file.env, path)?;
+        file.robot = robot_config;
+        Ok((file, robot))
     }
 }
 
@@ -115,12 +108,13 @@ pub fn read(path: &Path) -> Result<String, ConfigFileError> {
 
 /// The checks every loader of the file at `path` shares: `robot.role_map` resolved against the
 /// file's folder (absolute, so that a config saved with a run resolves from any directory),
-/// `[env]`'s ranges, and the robot loaded once so that it fails here rather than deep in a run.
+/// `[env]`'s ranges, and the robot loaded (returned) so that it fails here rather than deep in a
+/// run.
 pub fn check_robot_and_env(
     mut robot: RobotConfig,
     env: &EnvConfig,
     path: &Path,
-) -> Result<RobotConfig, ConfigFileError> {
+) -> Result<(RobotConfig, DualArmRobot), ConfigFileError> {
     if robot.role_map.is_relative() {
         let dir = path.parent().unwrap_or(Path::new("."));
         robot.role_map = dir.join(&robot.role_map);
@@ -130,11 +124,11 @@ pub fn check_robot_and_env(
     }
     env.validate()
         .map_err(|e| ConfigFileError::invalid(path, e))?;
-    DualArmRobot::load(&robot.role_map).map_err(|source| ConfigFileError::Robot {
+    let loaded = DualArmRobot::load(&robot.role_map).map_err(|source| ConfigFileError::Robot {
         path: path.to_path_buf(),
         source: Box::new(source),
     })?;
-    Ok(robot)
+    Ok((robot, loaded))
 }
 
 #[cfg(test)]
@@ -147,12 +141,12 @@ mod tests {
 
     #[test]
     fn the_default_config_loads_and_its_robot_resolves() {
-        let file = ConfigFile::load(&configs().join("default.toml")).unwrap();
+        let (file, robot) = ConfigFile::load(&configs().join("default.toml")).unwrap();
         assert!(file.robot.role_map.is_absolute());
         assert!(file.robot.role_map.ends_with("models/dual_arm.toml"));
         assert_eq!(file.env.num_envs, 4);
         assert_eq!(file.env.max_steps, 1000);
-        file.load_robot(&configs().join("default.toml")).unwrap();
+        assert_eq!(robot.role_map_path, file.robot.role_map);
     }
 
     #[test]

@@ -60,10 +60,10 @@ fn events(a: &ArmStep) -> [bool; 4] {
 /// Steps a `VecEnv` of `drivers.len()` environments and writes `<target>/tmp/<name>`.
 fn write_trajectory(name: &str, drivers: &[Driver]) -> Counts {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/default.toml");
-    let mut file = ConfigFile::load(&path).unwrap();
+    let (mut file, robot) = ConfigFile::load(&path).unwrap();
     file.env.num_envs = drivers.len();
     file.env.max_steps = MAX_STEPS;
-    let robot = Arc::new(file.load_robot(&path).unwrap());
+    let robot = Arc::new(robot);
     let mut v = VecEnv::new(robot, &file.env, SEED).unwrap();
     let mut planner = WorkspaceLinear::default();
     let mut rng = ChaCha8Rng::seed_from_u64(5);

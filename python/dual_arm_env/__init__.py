@@ -20,11 +20,11 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from ._core import ConfigError, load_config
+from ._core import ConfigError
 from ._core import Env as _Env
 from ._core import VecEnv as _VecEnv
 
-__all__ = ["ConfigError", "DualArmParallelEnv", "VecEnv", "load_config", "parallel_env", "AGENTS", "EVENTS"]
+__all__ = ["ConfigError", "DualArmParallelEnv", "VecEnv", "parallel_env", "AGENTS", "EVENTS"]
 
 AGENTS = ("right", "left")
 #: The four safety-layer events, in the order of the last axis of every ``events`` array.

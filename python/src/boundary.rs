@@ -5,6 +5,7 @@ use dual_arm_env::ArmSide;
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::{ArmStep, EnvError, StepResult};
 use dual_arm_env::observation::ObservationSpec;
+use numpy::ndarray::Array1;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -65,6 +66,12 @@ pub fn events_row(a: &ArmStep) -> [bool; 4] {
     [e.self_collision, e.joint_limit, e.reach, e.singularity]
 }
 
+/// One value per arm, in [`SIDES`] order.
+pub fn per_arm<T>(r: &StepResult, f: impl Fn(&ArmStep) -> T) -> Array1<T> {
+    Array1::from_iter((0..2).map(|i| f(arm(r, i))))
+}
+
+/// Arm `i` (0 = right, 1 = left) of a step.
 pub fn arm(r: &StepResult, i: usize) -> &ArmStep {
     r.arm(SIDES[i])
 }

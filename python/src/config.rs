@@ -7,7 +7,6 @@ use std::sync::Arc;
 
 use dual_arm_env::DualArmRobot;
 use dual_arm_env::config_file::{self, ConfigFile};
-use dual_arm_env::observation::ObservationSpec;
 use dual_arm_env::report::error_chain;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -89,7 +88,7 @@ pub fn load(
     let path = Path::new(path);
     let err = |e: config_file::ConfigFileError| ConfigError::new_err(error_chain(&e));
     let text = config_file::read(path).map_err(err)?;
-    let mut file = ConfigFile::from_toml_str(&text, path).map_err(err)?;
+    let (mut file, robot) = ConfigFile::from_toml_str(&text, path).map_err(err)?;
     let from_overrides = |e: &dyn std::fmt::Display| {
         ConfigError::new_err(format!(
             "config {}: keyword overrides of [env]: {e}",
@@ -115,19 +114,5 @@ pub fn load(
         file.env.num_envs = n;
     }
     file.env.validate().map_err(|e| from_overrides(&e))?;
-    let robot = file.load_robot(path).map_err(err)?;
     Ok((file, Arc::new(robot)))
-}
-
-/// Fails like any other bad input of the module (for the tests of the exception path).
-#[pyfunction]
-pub fn load_config<'py>(py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyDict>> {
-    let (file, robot) = load(path, None, None)?;
-    let d = PyDict::new(py);
-    d.set_item("role_map", file.robot.role_map.display().to_string())?;
-    d.set_item("robot", robot.name.clone())?;
-    d.set_item("num_envs", file.env.num_envs)?;
-    d.set_item("max_steps", file.env.max_steps)?;
-    d.set_item("obs_dim", ObservationSpec::new(file.env.observation).dim())?;
-    Ok(d)
 }

@@ -6,15 +6,17 @@ use std::sync::Arc;
 use dual_arm_env::DualArmRobot;
 use dual_arm_env::config::EnvConfig;
 use dual_arm_env::curriculum::Curriculum;
-use dual_arm_env::env::{ArmStep, DualArmEnv};
+use dual_arm_env::env::DualArmEnv;
 use dual_arm_env::vec_env;
-use numpy::ndarray::{Array1, Array2};
+use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::boundary::{SIDES, actions_of, arm, curriculum_dict, env_error, events_row, spec_dict};
+use crate::boundary::{
+    SIDES, actions_of, arm, curriculum_dict, env_error, events_row, per_arm, spec_dict,
+};
 use crate::config::load;
 use crate::render;
 
@@ -117,26 +119,19 @@ impl Env {
                 .expect("row-major")
                 .copy_from_slice(&arm(&r, i).observation[..d]);
         }
-        let per_arm_f32 = |f: fn(&ArmStep) -> f32| Array1::from_iter((0..2).map(|i| f(arm(&r, i))));
-        let per_arm_f64 = |f: fn(&ArmStep) -> f64| Array1::from_iter((0..2).map(|i| f(arm(&r, i))));
-        let per_arm_bool =
-            |f: fn(&ArmStep) -> bool| Array1::from_iter((0..2).map(|i| f(arm(&r, i))));
         let events = Array2::from_shape_fn((2, 4), |(i, k)| events_row(arm(&r, i))[k]);
         let out = PyDict::new(py);
         out.set_item("observations", obs.into_pyarray(py))?;
-        out.set_item("rewards", per_arm_f32(|a| a.reward).into_pyarray(py))?;
-        out.set_item(
-            "terminated",
-            per_arm_bool(|a| a.terminated).into_pyarray(py),
-        )?;
-        out.set_item("truncated", per_arm_bool(|a| a.truncated).into_pyarray(py))?;
-        out.set_item("active", per_arm_bool(|a| a.active).into_pyarray(py))?;
-        out.set_item("held", per_arm_bool(|a| a.held).into_pyarray(py))?;
+        out.set_item("rewards", per_arm(&r, |a| a.reward).into_pyarray(py))?;
+        out.set_item("terminated", per_arm(&r, |a| a.terminated).into_pyarray(py))?;
+        out.set_item("truncated", per_arm(&r, |a| a.truncated).into_pyarray(py))?;
+        out.set_item("active", per_arm(&r, |a| a.active).into_pyarray(py))?;
+        out.set_item("held", per_arm(&r, |a| a.held).into_pyarray(py))?;
         out.set_item(
             "pos_error_m",
-            per_arm_f64(|a| a.pos_error_m).into_pyarray(py),
+            per_arm(&r, |a| a.pos_error_m).into_pyarray(py),
         )?;
-        out.set_item("quat_error", per_arm_f64(|a| a.quat_error).into_pyarray(py))?;
+        out.set_item("quat_error", per_arm(&r, |a| a.quat_error).into_pyarray(py))?;
         out.set_item("events", events.into_pyarray(py))?;
         out.set_item("round_ended", r.round_ended)?;
         out.set_item("round_succeeded", r.round_succeeded)?;

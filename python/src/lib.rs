@@ -15,7 +15,6 @@ use pyo3::prelude::*;
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<env::Env>()?;
     m.add_class::<vec_env::VecEnv>()?;
-    m.add_function(wrap_pyfunction!(config::load_config, m)?)?;
     m.add("ConfigError", m.py().get_type::<config::ConfigError>())?;
     Ok(())
 }

@@ -86,7 +86,7 @@ impl TrainConfig {
         let mut config: Self =
             toml::from_str(text).map_err(|e| ConfigFileError::parse(path, &e))?;
         // The same resolution and checks as the environment's own loader (Python package).
-        config.robot = config_file::check_robot_and_env(config.robot, &config.env, path)?;
+        config.robot = config_file::check_robot_and_env(config.robot, &config.env, path)?.0;
         config
             .validate()
             .map_err(|message| ConfigFileError::invalid(path, message))?;
