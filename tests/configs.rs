@@ -119,6 +119,14 @@ fn broken_configs_fail_naming_the_file_and_the_key() {
             "joint_limit",
         ),
         (
+            "bad-self-collision.toml",
+            smoke.replace(
+                "max_steps = 60",
+                "max_steps = 60\nself_collision = \"bounce\"",
+            ),
+            "self_collision",
+        ),
+        (
             "bad-hindsight.toml",
             smoke.replace("[train]", "[train]\nhindsight_relabels = -1"),
             "hindsight_relabels",

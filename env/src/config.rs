@@ -44,6 +44,21 @@ pub enum JointLimitResponse {
     Clamp,
 }
 
+/// What the safety layer does with an arm whose step would bring one of its links closer than
+/// its Table 4 limit (`env.self_collision`); either way the cycle is a self-collision event (−8).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SelfCollisionResponse {
+    /// The arm keeps its joints (SPEC §5's reading).
+    #[default]
+    Hold,
+    /// The joint step loses its components that would close the colliding pairs (projected on
+    /// the pairs' distance gradients at the current joints, 2 mm short of the limits), so the arm
+    /// slides along the obstacle as it slides along a joint limit with `joint_limit = "clamp"`;
+    /// held only where the projected step still collides.
+    Slide,
+}
+
 /// Which task sampler starts each round.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -248,6 +263,8 @@ pub struct EnvConfig {
     pub joint_speed_weights: [f64; 7],
     /// What a step that leaves a joint's limits does: `hold` or `clamp` (default: hold).
     pub joint_limit: JointLimitResponse,
+    /// What a step into self-collision does: `hold` or `slide` (default: hold).
+    pub self_collision: SelfCollisionResponse,
     /// Cycles after which a round is truncated for both arms (default: 1000).
     pub max_steps: usize,
     /// Half width of the collision-prone zone |y| ≤ w (default: 0.20 m).
@@ -283,6 +300,7 @@ impl Default for EnvConfig {
             max_joint_speed_rad_s: std::f64::consts::PI,
             joint_speed_weights: [1.0; 7],
             joint_limit: JointLimitResponse::Hold,
+            self_collision: SelfCollisionResponse::Hold,
             max_steps: 1000,
             collision_prone_half_width_m: 0.20,
             scenario: Scenario::Random,

@@ -18,7 +18,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::collision::{CollisionHits, PairDistances, collision_indices};
-use crate::config::{EnvConfig, JointLimitResponse, Scenario, SimMode};
+use crate::config::{EnvConfig, JointLimitResponse, Scenario, SelfCollisionResponse, SimMode};
 use crate::curriculum::Curriculum;
 use crate::hindsight::{HindsightGoal, ToolPose};
 use crate::kinematics::ArmFk;
@@ -642,6 +642,81 @@ impl DualArmEnv {
         }
     }
 
+    /// `env.self_collision = "slide"`: the proposed joint step of one arm minus its components
+    /// that close a pair below its limit, linearised at the current joints against the other
+    /// arm's current (collision-free) pose: for each pair that the step breaks, the step is
+    /// projected onto d(θ) + ∇d·Δθ ≥ min(d(θ), limit + 2 mm), so it never pushes the arm away
+    /// from a pose it holds. The result goes through the joint limits and the joint-step clamp
+    /// again; `None` (hold) where the projected step still collides or is no move at all. Both
+    /// arms slide against the other's pose before the cycle; [`Self::apply`] holds an arm whose
+    /// slid pose still meets the other's new one.
+    fn slide(&self, side: ArmSide, proposed: &[f64; 7]) -> Option<[f64; 7]> {
+        const MARGIN_M: f64 = 0.002;
+        const H_RAD: f64 = 1e-6;
+        let i = index(side);
+        let arm = self.arm_model(side);
+        let other_fk = self.arms[1 - i].fk;
+        let pair_distances = |q: &[f64; 7]| {
+            let fk = arm.fk(q);
+            let d = match side {
+                ArmSide::Right => self.distances(&fk, &other_fk),
+                ArmSide::Left => self.distances(&other_fk, &fk),
+            };
+            match side {
+                ArmSide::Right => d.for_right(),
+                ArmSide::Left => d.for_left(),
+            }
+        };
+        let current = self.arms[i].joints;
+        let d0 = pair_distances(&current);
+        let d_proposed = pair_distances(proposed);
+        let mut gradients = [[0.0; 7]; 15];
+        for k in 0..7 {
+            let mut q = current;
+            q[k] += H_RAD;
+            let d = pair_distances(&q);
+            for (g, (dk, d0k)) in gradients.iter_mut().zip(d.iter().zip(&d0)) {
+                g[k] = (dk - d0k) / H_RAD;
+            }
+        }
+        let mut step: [f64; 7] = std::array::from_fn(|k| proposed[k] - current[k]);
+        // A few sweeps over the broken pairs: projecting on one constraint can break another.
+        for _ in 0..3 {
+            for p in (0..15).filter(|&p| d_proposed[p] < self.limits_m[p]) {
+                let g = &gradients[p];
+                let gg: f64 = g.iter().map(|v| v * v).sum();
+                let predicted = d0[p] + g.iter().zip(&step).map(|(a, b)| a * b).sum::<f64>();
+                let shortfall = (self.limits_m[p] + MARGIN_M).min(d0[p]) - predicted;
+                if shortfall > 0.0 && gg > 1e-12 {
+                    for (s, gk) in step.iter_mut().zip(g) {
+                        *s += shortfall / gg * gk;
+                    }
+                }
+            }
+        }
+        let mut joints: [f64; 7] = std::array::from_fn(|k| current[k] + step[k]);
+        let l = arm.limits();
+        for k in (0..7).filter(|&k| !l.continuous[k]) {
+            joints[k] = joints[k].clamp(l.lower_rad[k], l.upper_rad[k]);
+        }
+        let c = &self.config;
+        let ratio = (0..7)
+            .map(|k| c.joint_speed_weights[k] * (joints[k] - current[k]).abs())
+            .fold(0.0, f64::max)
+            / c.max_joint_step_rad();
+        if ratio > 1.0 {
+            for (j, cur) in joints.iter_mut().zip(current.iter()) {
+                *j = cur + (*j - cur) / ratio;
+            }
+        }
+        let clear = pair_distances(&joints)
+            .iter()
+            .zip(&self.limits_m)
+            .all(|(d, lim)| d >= lim);
+        let moves = joints.iter().zip(&current).any(|(a, b)| a != b);
+        (clear && moves).then_some(joints)
+    }
+
     fn distances(&self, right: &ArmFk, left: &ArmFk) -> PairDistances {
         PairDistances::compute(&self.robot.body, &arm_capsules(right), &arm_capsules(left))
     }
@@ -712,7 +787,8 @@ impl DualArmEnv {
 
         // Self-collision on the clamped configurations; holding one arm can expose a collision of
         // the other with the held pose, so repeat until no moving arm is in a colliding pair
-        // (each arm is held at most once: at most three passes).
+        // (each arm slides at most once and is held at most once: at most five passes).
+        let mut slid = [false; 2];
         loop {
             let fk_r = self.robot.right.fk(&proposals[0].joints);
             let fk_l = self.robot.left.fk(&proposals[1].joints);
@@ -726,10 +802,22 @@ impl DualArmEnv {
                 changed = true;
                 let mut events = proposals[i].events;
                 events.self_collision = true;
-                proposals[i] = Proposal {
-                    joints: self.arms[i].joints,
-                    moves: false,
-                    events,
+                let slide = (self.config.self_collision == SelfCollisionResponse::Slide
+                    && !slid[i])
+                    .then(|| self.slide(SIDES[i], &proposals[i].joints))
+                    .flatten();
+                slid[i] = true;
+                proposals[i] = match slide {
+                    Some(joints) => Proposal {
+                        joints,
+                        moves: true,
+                        events,
+                    },
+                    None => Proposal {
+                        joints: self.arms[i].joints,
+                        moves: false,
+                        events,
+                    },
                 };
             }
             if !changed {

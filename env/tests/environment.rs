@@ -9,7 +9,9 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use dual_arm_env::collision::{PairDistances, segment_distance_m};
-use dual_arm_env::config::{EnvConfig, JointLimitResponse, Parallelism, Scenario, SimMode};
+use dual_arm_env::config::{
+    EnvConfig, JointLimitResponse, Parallelism, Scenario, SelfCollisionResponse, SimMode,
+};
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::{DualArmEnv, StepResult};
 use dual_arm_env::observation::ObservationSpec;
@@ -81,9 +83,8 @@ fn tool_for_wrist(arm: &ArmModel, wrist: Point3<f64>, rot: UnitQuaternion<f64>) 
     )
 }
 
-#[test]
-fn moving_into_the_other_arm_raises_self_collision_and_holds() {
-    let robot = robot();
+/// Right and left wrists 0.20 m apart in y at the same height, elbows outward, targets elsewhere.
+fn facing_arms_env(robot: &Arc<DualArmRobot>, config: &EnvConfig) -> DualArmEnv {
     let rot = fixed_tool_rotation();
     // The in-limit arm angle that puts the elbow furthest outward, so the wrists meet first.
     let start = |arm: &ArmModel, y: f64| {
@@ -99,14 +100,33 @@ fn moving_into_the_other_arm_raises_self_collision_and_holds() {
             .0
     };
     let (qr, ql) = (start(&robot.right, -0.10), start(&robot.left, 0.10));
-    let mut env = DualArmEnv::new(Arc::clone(&robot), &EnvConfig::default(), 1, 0.5).unwrap();
+    let mut env = DualArmEnv::new(Arc::clone(robot), config, 1, 0.5).unwrap();
     env.start_round(task(
-        &robot,
+        robot,
         qr,
         ql,
         middle(&robot.right),
         middle(&robot.left),
     ));
+    env
+}
+
+/// Every link pair of the configuration at or beyond its Table 4 limit.
+fn clear_of_self_collision(env: &DualArmEnv) -> bool {
+    let robot = env.robot();
+    let fk_r = robot.right.fk(env.joints(ArmSide::Right));
+    let fk_l = robot.left.fk(env.joints(ArmSide::Left));
+    let d = PairDistances::compute(&robot.body, &arm_capsules(&fk_r), &arm_capsules(&fk_l));
+    let limits = EnvConfig::default().collision_limits.as_array();
+    [d.for_right(), d.for_left()]
+        .iter()
+        .all(|arm| arm.iter().zip(&limits).all(|(d, l)| d >= l))
+}
+
+#[test]
+fn moving_into_the_other_arm_raises_self_collision_and_holds() {
+    let robot = robot();
+    let mut env = facing_arms_env(&robot, &EnvConfig::default());
     let c = final_curriculum();
     let toward_left = [0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
     let mut hit = None;
@@ -133,6 +153,112 @@ fn moving_into_the_other_arm_raises_self_collision_and_holds() {
         hit.expect("a collision within 80 cycles of moving 3.3 mm per cycle toward the other arm");
     // The arms start ≥ 0.14 m apart at the wrists and close at 1/300 m per cycle.
     assert!(cycle >= 5, "collided after {cycle} cycles");
+}
+
+#[test]
+fn with_sliding_an_arm_moving_into_the_other_slides_along_it() {
+    let robot = robot();
+    let config = EnvConfig {
+        self_collision: SelfCollisionResponse::Slide,
+        ..EnvConfig::default()
+    };
+    let mut env = facing_arms_env(&robot, &config);
+    let c = final_curriculum();
+    // Toward the other arm and upward: the sideways part is stopped, the upward part goes on.
+    let toward_left_and_up = [0.0, 1.0, 0.3, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let mut contact = None;
+    for cycle in 0..80 {
+        let left_before = *env.joints(ArmSide::Left);
+        let before = *env.joints(ArmSide::Right);
+        let r = env.step(&[toward_left_and_up, ZERO], &c).unwrap();
+        assert!(clear_of_self_collision(&env), "cycle {cycle}");
+        if r.right.events.self_collision {
+            assert_ne!(
+                *env.joints(ArmSide::Right),
+                before,
+                "the colliding arm slides"
+            );
+            assert!(!r.right.held);
+            assert_eq!(
+                r.right.reward, -8.0,
+                "a slide is still a self-collision event"
+            );
+            // The other arm is flagged as with holding, and not pushed away.
+            assert!(r.left.events.self_collision);
+            let pushed = env.joints(ArmSide::Left).iter().zip(&left_before);
+            assert!(pushed.map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) < 1e-6);
+            contact = Some(cycle);
+            break;
+        }
+    }
+    let cycle = contact.expect("contact within 80 cycles of moving toward the other arm");
+    assert!(cycle >= 5, "contact after {cycle} cycles");
+    let tool = |env: &DualArmEnv| nalgebra::Vector3::from(env.tool_pose(ArmSide::Right).position_m);
+    let at_contact = tool(&env);
+    let mut slid_cycles = 0;
+    for _ in 0..30 {
+        let r = env.step(&[toward_left_and_up, ZERO], &c).unwrap();
+        assert!(clear_of_self_collision(&env));
+        slid_cycles += usize::from(r.right.events.self_collision && !r.right.held);
+    }
+    let moved = tool(&env) - at_contact;
+    // Held, the tool would stay put; sliding, it keeps moving (30 free cycles: 3 cm up, 10 cm
+    // sideways) without closing in on the other arm.
+    assert!(slid_cycles >= 25, "{slid_cycles} of 30 cycles slid");
+    assert!(moved.z > 0.02, "rose {:.3} m along the other arm", moved.z);
+    assert!(
+        moved.y < 0.0,
+        "{:.3} m further toward the other arm",
+        moved.y
+    );
+}
+
+#[test]
+fn sliding_never_ends_a_cycle_in_self_collision() {
+    // Random actions on collision-prone tasks: whatever the actions, each cycle's configuration
+    // keeps every pair at or beyond its limit, and sliding holds far fewer arms than holding
+    // (measured: 141 against 1 563 arm-cycles held by self-collision).
+    let robot = robot();
+    let held_cycles = |response: SelfCollisionResponse| {
+        let config = EnvConfig {
+            scenario: Scenario::CollisionProne,
+            self_collision: response,
+            max_steps: 200,
+            joint_limit: JointLimitResponse::Clamp,
+            ..lab_clamp()
+        };
+        let curriculum = Curriculum::final_values(config.curriculum);
+        let mut env = DualArmEnv::new(Arc::clone(&robot), &config, 5, 1.0).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let (mut held, mut collisions) = (0, 0);
+        for _ in 0..4_000 {
+            if env.round_over() {
+                env.reset(1.0).unwrap();
+            }
+            // Each arm heads for the other's side: y toward the middle, with random rest.
+            let mut actions = [[0.0f32; 8]; 2];
+            for (i, a) in actions.iter_mut().enumerate() {
+                for v in a.iter_mut() {
+                    *v = rng.random_range(-1.0..=1.0);
+                }
+                a[1] = if i == 0 { 1.0 } else { -1.0 };
+            }
+            let r = env.step(&actions, &curriculum).unwrap();
+            assert!(clear_of_self_collision(&env));
+            for side in [ArmSide::Right, ArmSide::Left] {
+                held += usize::from(r.arm(side).held && r.arm(side).events.self_collision);
+                collisions += usize::from(r.arm(side).events.self_collision);
+            }
+        }
+        (held, collisions)
+    };
+    let (held_hold, collisions_hold) = held_cycles(SelfCollisionResponse::Hold);
+    let (held_slide, collisions_slide) = held_cycles(SelfCollisionResponse::Slide);
+    assert!(collisions_hold > 500 && collisions_slide > 500);
+    assert!(
+        held_slide * 5 < held_hold,
+        "held arm-cycles: slide {held_slide}, hold {held_hold}"
+    );
 }
 
 #[test]
