@@ -83,7 +83,25 @@ impl Scenario {
     }
 }
 
-/// Observation groups of Table 3; each can be switched off for the Table 8 ablations.
+/// How T_vec's pos_vec scales the tool-to-target vector d = p_curr − p_tar
+/// (`env.observation.pos_vec`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PosVecScale {
+    /// d / (upper arm + forearm + end link), as S_curr's box (SPEC §5): a few centimetres from
+    /// the target the input is ~0.01, too small for the networks to tell its direction.
+    #[default]
+    Box,
+    /// d / (‖d‖ + 5 cm): the direction at full scale near the target (‖·‖ = 0.17 at 1 cm, 0.5 at
+    /// 5 cm, 0.9 at 45 cm), still monotone in the distance.
+    Softened,
+}
+
+/// The d of [`PosVecScale::Softened`] at which pos_vec has half its full length (m).
+pub const POS_VEC_SOFTENING_M: f64 = 0.05;
+
+/// Observation groups of Table 3 (each can be switched off for the Table 8 ablations) and the
+/// scale of pos_vec.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ObservationGroups {
@@ -101,6 +119,8 @@ pub struct ObservationGroups {
     pub r_lim: bool,
     /// θ_tar: IK joints at the target with φ = 0 (7) (default: true).
     pub theta_tar: bool,
+    /// pos_vec's scale: `box` or `softened` (default: box).
+    pub pos_vec: PosVecScale,
 }
 
 impl Default for ObservationGroups {
@@ -113,6 +133,7 @@ impl Default for ObservationGroups {
             j_info: true,
             r_lim: true,
             theta_tar: true,
+            pos_vec: PosVecScale::Box,
         }
     }
 }

@@ -8,7 +8,7 @@
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::config::ObservationGroups;
+use crate::config::{ObservationGroups, POS_VEC_SOFTENING_M, PosVecScale};
 use crate::robot::JointLimits;
 
 /// The full observation length of Table 3.
@@ -119,8 +119,12 @@ pub struct GoalInput<'a> {
 }
 
 /// T_vec without quat_rev: pos_vec (3) and quat_vec (4).
-fn t_vec_values(g: &GoalInput) -> [f64; 7] {
-    let v = (g.tool_position - g.target_position) * (1.0 / g.box_half_size_m);
+fn t_vec_values(g: &GoalInput, pos_vec: PosVecScale) -> [f64; 7] {
+    let d = g.tool_position - g.target_position;
+    let v = match pos_vec {
+        PosVecScale::Box => d / g.box_half_size_m,
+        PosVecScale::Softened => d / (d.norm() + POS_VEC_SOFTENING_M),
+    };
     let (q1, _) = slerp_first_steps(&g.tool_quat, &g.target_quat);
     [
         v.x,
@@ -234,13 +238,22 @@ impl ObservationSpec {
             add("s_curr", &["arm_angle"], "φ / π", -1.0, 1.0);
         }
         if groups.t_vec {
-            add(
-                "t_vec",
-                &["pos_vec_x", "pos_vec_y", "pos_vec_z"],
-                "(p_curr − p_tar) / (upper arm + forearm + end link)",
-                -2.0,
-                2.0,
-            );
+            match groups.pos_vec {
+                PosVecScale::Box => add(
+                    "t_vec",
+                    &["pos_vec_x", "pos_vec_y", "pos_vec_z"],
+                    "(p_curr − p_tar) / (upper arm + forearm + end link)",
+                    -2.0,
+                    2.0,
+                ),
+                PosVecScale::Softened => add(
+                    "t_vec",
+                    &["pos_vec_x", "pos_vec_y", "pos_vec_z"],
+                    "(p_curr − p_tar) / (‖p_curr − p_tar‖ + 0.05 m)",
+                    -1.0,
+                    1.0,
+                ),
+            }
             add(
                 "t_vec",
                 &["quat_vec_w", "quat_vec_x", "quat_vec_y", "quat_vec_z"],
@@ -329,7 +342,9 @@ impl ObservationSpec {
         }
         let goal = input.goal();
         if g.t_vec {
-            t_vec_values(&goal).into_iter().for_each(&mut push);
+            t_vec_values(&goal, g.pos_vec)
+                .into_iter()
+                .for_each(&mut push);
         }
         if g.quat_rev {
             quat_rev_values(&goal).into_iter().for_each(&mut push);
@@ -360,7 +375,7 @@ impl ObservationSpec {
         let g = &self.groups;
         let mut k = if g.s_curr { 8 } else { 0 };
         if g.t_vec {
-            for v in t_vec_values(goal) {
+            for v in t_vec_values(goal, g.pos_vec) {
                 out[k] = v as f32;
                 k += 1;
             }

@@ -10,7 +10,8 @@ use std::sync::Arc;
 
 use dual_arm_env::collision::{PairDistances, segment_distance_m};
 use dual_arm_env::config::{
-    EnvConfig, JointLimitResponse, Parallelism, Scenario, SelfCollisionResponse, SimMode,
+    EnvConfig, JointLimitResponse, ObservationGroups, POS_VEC_SOFTENING_M, Parallelism,
+    PosVecScale, Scenario, SelfCollisionResponse, SimMode,
 };
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::{DualArmEnv, StepResult};
@@ -616,10 +617,72 @@ fn a_round_longer_than_max_steps_is_truncated_not_terminated() {
 }
 
 #[test]
+fn pos_vec_is_the_tool_to_target_vector_at_its_configured_scale() {
+    let robot = robot();
+    // Upper arm + forearm + end link of the shipped robot.
+    let box_half_size_m = 0.29 + 0.27 + 0.24;
+    for pos_vec in [PosVecScale::Box, PosVecScale::Softened] {
+        let config = EnvConfig {
+            observation: ObservationGroups {
+                pos_vec,
+                ..ObservationGroups::default()
+            },
+            ..EnvConfig::default()
+        };
+        let c = final_curriculum();
+        let mut env = DualArmEnv::new(Arc::clone(&robot), &config, 2, 1.0).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut smallest = f64::INFINITY;
+        for _ in 0..300 {
+            if env.round_over() {
+                env.reset(1.0).unwrap();
+            }
+            for side in [ArmSide::Right, ArmSide::Left] {
+                let tool = env.tool_pose(side).position_m;
+                let target = env.goal(side).pose.position_m;
+                let d: [f64; 3] = std::array::from_fn(|k| tool[k] - target[k]);
+                let norm = d.iter().map(|v| v * v).sum::<f64>().sqrt();
+                smallest = smallest.min(norm);
+                let scale = match pos_vec {
+                    PosVecScale::Box => box_half_size_m,
+                    PosVecScale::Softened => norm + POS_VEC_SOFTENING_M,
+                };
+                let obs = &env.observation(side)[8..11];
+                for k in 0..3 {
+                    let expected = d[k] / scale;
+                    assert!((f64::from(obs[k]) - expected).abs() < 1e-6, "{pos_vec:?}");
+                }
+            }
+            // Straight at the targets, so that some cycles are close to them.
+            let mut actions = [[0.0f32; 8]; 2];
+            for (i, side) in [ArmSide::Right, ArmSide::Left].into_iter().enumerate() {
+                let o = env.observation(side);
+                for k in 0..3 {
+                    actions[i][k] =
+                        (-o[8 + k] * 50.0).clamp(-1.0, 1.0) + rng.random_range(-0.1..0.1);
+                }
+            }
+            env.step(&actions, &c).unwrap();
+        }
+        assert!(smallest < 0.05, "{pos_vec:?}: closest {smallest:.3} m");
+    }
+}
+
+#[test]
 fn observations_are_finite_and_within_their_documented_bounds() {
+    for pos_vec in [PosVecScale::Box, PosVecScale::Softened] {
+        observations_within_bounds(pos_vec);
+    }
+}
+
+fn observations_within_bounds(pos_vec: PosVecScale) {
     let robot = robot();
     let config = EnvConfig {
         max_steps: 200,
+        observation: ObservationGroups {
+            pos_vec,
+            ..ObservationGroups::default()
+        },
         ..EnvConfig::default()
     };
     let spec = ObservationSpec::new(config.observation);

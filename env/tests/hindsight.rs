@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use dual_arm_env::config::{EnvConfig, Scenario};
+use dual_arm_env::config::{EnvConfig, ObservationGroups, PosVecScale, Scenario};
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::DualArmEnv;
 use dual_arm_env::hindsight::{ArmTransitionPoses, HindsightGoal, relabel};
@@ -20,8 +20,18 @@ fn robot() -> Arc<DualArmRobot> {
 
 #[test]
 fn relabelling_with_the_rounds_own_target_gives_the_transition_back() {
+    for pos_vec in [PosVecScale::Box, PosVecScale::Softened] {
+        relabelling_gives_the_transition_back(pos_vec);
+    }
+}
+
+fn relabelling_gives_the_transition_back(pos_vec: PosVecScale) {
     let robot = robot();
     let config = EnvConfig {
+        observation: ObservationGroups {
+            pos_vec,
+            ..ObservationGroups::default()
+        },
         scenario: Scenario::CollisionProne,
         max_steps: 150,
         max_joint_speed_rad_s: 41.25,
