@@ -343,9 +343,10 @@ fn planner_held_escape_replays_the_evaluations_held_escape_run() {
         SacPlanner::load(&resolve_checkpoint(&shipped_checkpoint()).unwrap(), &config).unwrap();
     let spec = TaskListSpec {
         scenario: Scenario::Random,
-        tasks: 40,
+        // With the sliding safety layer holds are rare: enough tasks for a few with one.
+        tasks: 200,
         seed: 0,
-        trajectory_tasks: 40,
+        trajectory_tasks: 200,
         held_escape: 1.0,
     };
     let mut env = config.env.clone();
@@ -381,7 +382,7 @@ fn planner_held_escape_replays_the_evaluations_held_escape_run() {
     eprintln!("{replayed} tasks replayed, {held_cycles} held arm-cycles, max |Δjoint| = {worst:e}");
     assert!(replayed >= 3, "{replayed}");
     assert!(held_cycles >= 20, "{held_cycles}");
-    // The policies' f32 rounding (≤ TOLERANCE) through the IK; measured up to 1.1e-6 rad.
+    // The policies' f32 rounding (≤ TOLERANCE) through the IK; measured up to 2.0e-6 rad.
     assert!(worst <= 1e-5, "{worst}");
     let e = planner.set_held_escape(-0.1, 0).unwrap_err();
     assert!(e.to_string().contains("held_escape"), "{e}");

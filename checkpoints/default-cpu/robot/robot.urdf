@@ -1,6 +1,10 @@
 <?xml version="1.0"?>
 <!-- Dual-arm SRS robot of SPEC section 3 (see models/README.md). x forward, y left, z up; SI units.
-     Zero pose: both arms hanging straight down. Collision cylinders are read as capsules. -->
+     Zero pose: both arms hanging straight down. Collision cylinders are read as capsules.
+     Joint limits: the paper's lab arm (its authors' code), mapped into this zero pose and these
+     axes: joints 1, 3, 5, 7 turn without end (±180° with wrap-around there), joint 2 −30°…210°,
+     joint 4 5°…175° (5° from the straight arm), joint 6 ±130°. dual_arm_iiwa.urdf is the same
+     robot with iiwa-like limits. -->
 <robot name="dual_arm_srs">
   <link name="body">
     <inertial>
