@@ -238,22 +238,17 @@ impl ObservationSpec {
             add("s_curr", &["arm_angle"], "φ / π", -1.0, 1.0);
         }
         if groups.t_vec {
-            match groups.pos_vec {
-                PosVecScale::Box => add(
-                    "t_vec",
-                    &["pos_vec_x", "pos_vec_y", "pos_vec_z"],
-                    "(p_curr − p_tar) / (upper arm + forearm + end link)",
-                    -2.0,
-                    2.0,
-                ),
-                PosVecScale::Softened => add(
-                    "t_vec",
-                    &["pos_vec_x", "pos_vec_y", "pos_vec_z"],
-                    "(p_curr − p_tar) / (‖p_curr − p_tar‖ + 0.05 m)",
-                    -1.0,
-                    1.0,
-                ),
-            }
+            let (norm, bound) = match groups.pos_vec {
+                PosVecScale::Box => ("(p_curr − p_tar) / (upper arm + forearm + end link)", 2.0),
+                PosVecScale::Softened => ("(p_curr − p_tar) / (‖p_curr − p_tar‖ + 0.05 m)", 1.0),
+            };
+            add(
+                "t_vec",
+                &["pos_vec_x", "pos_vec_y", "pos_vec_z"],
+                norm,
+                -bound,
+                bound,
+            );
             add(
                 "t_vec",
                 &["quat_vec_w", "quat_vec_x", "quat_vec_y", "quat_vec_z"],
