@@ -141,6 +141,17 @@ pub enum EnvError {
         /// The action as given.
         action: [f32; 8],
     },
+    /// An action of one environment of a [`crate::vec_env::VecEnv`] step contained NaN or
+    /// infinity (found before any environment stepped).
+    #[error("environment {env}: {side:?} arm action {action:?} is not finite")]
+    NonFiniteActionInEnv {
+        /// Which environment.
+        env: usize,
+        /// Which arm.
+        side: ArmSide,
+        /// The action as given.
+        action: [f32; 8],
+    },
     /// A joint target contained NaN or infinity.
     #[error("{side:?} arm joint target {joints:?} is not finite")]
     NonFiniteJoints {
@@ -308,6 +319,14 @@ struct Proposal {
     joints: [f64; 7],
     moves: bool,
     events: Events,
+}
+
+/// Sets each joint outside its limits to the limit (continuous joints have none).
+fn clamp_to_limits(arm: &ArmModel, joints: &mut [f64; 7]) {
+    let l = arm.limits();
+    for k in (0..7).filter(|&k| !l.continuous[k]) {
+        joints[k] = joints[k].clamp(l.lower_rad[k], l.upper_rad[k]);
+    }
 }
 
 /// One dual-arm environment.
@@ -608,33 +627,16 @@ impl DualArmEnv {
                 ..Events::default()
             });
         }
-        let mut solution = solution;
+        let mut joints = solution;
         let mut events = Events::default();
-        if !arm.within_limits(&solution) {
+        if !arm.within_limits(&joints) {
             events.joint_limit = true;
             match c.joint_limit {
                 JointLimitResponse::Hold => return hold(events),
-                JointLimitResponse::Clamp => {
-                    let l = arm.limits();
-                    for k in (0..7).filter(|&k| !l.continuous[k]) {
-                        solution[k] = solution[k].clamp(l.lower_rad[k], l.upper_rad[k]);
-                    }
-                }
+                JointLimitResponse::Clamp => clamp_to_limits(arm, &mut joints),
             }
         }
-        // The largest weighted step against the limit; above it the whole step is shortened,
-        // keeping its direction in joint space (as the authors' controller does).
-        let ratio = (0..7)
-            .map(|k| c.joint_speed_weights[k] * (solution[k] - state.joints[k]).abs())
-            .fold(0.0, f64::max)
-            / c.max_joint_step_rad();
-        let mut joints = solution;
-        if ratio > 1.0 {
-            for (j, cur) in joints.iter_mut().zip(state.joints.iter()) {
-                *j = cur + (*j - cur) / ratio;
-            }
-            events.singularity = true;
-        }
+        events.singularity = self.shorten_to_joint_step(&state.joints, &mut joints);
         Proposal {
             joints,
             moves: true,
@@ -695,26 +697,31 @@ impl DualArmEnv {
             }
         }
         let mut joints: [f64; 7] = std::array::from_fn(|k| current[k] + step[k]);
-        let l = arm.limits();
-        for k in (0..7).filter(|&k| !l.continuous[k]) {
-            joints[k] = joints[k].clamp(l.lower_rad[k], l.upper_rad[k]);
-        }
-        let c = &self.config;
-        let ratio = (0..7)
-            .map(|k| c.joint_speed_weights[k] * (joints[k] - current[k]).abs())
-            .fold(0.0, f64::max)
-            / c.max_joint_step_rad();
-        if ratio > 1.0 {
-            for (j, cur) in joints.iter_mut().zip(current.iter()) {
-                *j = cur + (*j - cur) / ratio;
-            }
-        }
+        clamp_to_limits(arm, &mut joints);
+        self.shorten_to_joint_step(&current, &mut joints);
         let clear = pair_distances(&joints)
             .iter()
             .zip(&self.limits_m)
             .all(|(d, lim)| d >= lim);
         let moves = joints.iter().zip(&current).any(|(a, b)| a != b);
         (clear && moves).then_some(joints)
+    }
+
+    /// The singularity clamp: where the largest weighted joint step exceeds the limit, the
+    /// whole step from `current` is shortened, keeping its direction in joint space (as the
+    /// authors' controller does). Returns whether it was shortened.
+    fn shorten_to_joint_step(&self, current: &[f64; 7], joints: &mut [f64; 7]) -> bool {
+        let c = &self.config;
+        let ratio = (0..7)
+            .map(|k| c.joint_speed_weights[k] * (joints[k] - current[k]).abs())
+            .fold(0.0, f64::max)
+            / c.max_joint_step_rad();
+        if ratio > 1.0 {
+            for (j, cur) in joints.iter_mut().zip(current) {
+                *j = cur + (*j - cur) / ratio;
+            }
+        }
+        ratio > 1.0
     }
 
     fn distances(&self, right: &ArmFk, left: &ArmFk) -> PairDistances {

@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use crate::config::{EnvConfig, Parallelism, SimMode};
 use crate::curriculum::Curriculum;
 use crate::env::{DualArmEnv, EnvError, StepResult};
-use crate::robot::DualArmRobot;
+use crate::robot::{ArmSide, DualArmRobot};
 
 /// Per-environment seed derived from the run seed (SplitMix64 of seed + index), so that
 /// neighbouring run seeds do not give overlapping streams.
@@ -104,6 +104,18 @@ impl VecEnv {
             self.envs.len(),
             "one action pair per environment"
         );
+        // All checked before any environment steps: a bad action must not leave some stepped.
+        for (env, pair) in actions.iter().enumerate() {
+            for (action, side) in pair.iter().zip([ArmSide::Right, ArmSide::Left]) {
+                if action.iter().any(|v| !v.is_finite()) {
+                    return Err(EnvError::NonFiniteActionInEnv {
+                        env,
+                        side,
+                        action: *action,
+                    });
+                }
+            }
+        }
         let curriculum = self.curriculum;
         let step_one = |((env, slot), a): (
             (&mut DualArmEnv, &mut Option<StepResult>),

@@ -1026,3 +1026,37 @@ fn held_is_an_active_arm_that_did_not_move() {
     assert!(held > 200, "{held} held arm-cycles");
     assert_eq!(still_not_held, 0);
 }
+
+#[test]
+fn a_non_finite_action_in_one_environment_steps_none_of_them() {
+    use dual_arm_env::env::EnvError;
+    let robot = robot();
+    let mut venv = VecEnv::new(Arc::clone(&robot), &EnvConfig::default(), 3).unwrap();
+    let before: Vec<[f64; 7]> = venv
+        .envs()
+        .iter()
+        .map(|e| *e.joints(ArmSide::Right))
+        .collect();
+    let mut actions = vec![[[0.5f32; 8]; 2]; venv.len()];
+    actions[1][0][3] = f32::NAN;
+    let err = venv.step(&actions).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            EnvError::NonFiniteActionInEnv {
+                env: 1,
+                side: ArmSide::Right,
+                ..
+            }
+        ),
+        "{err}"
+    );
+    let after: Vec<[f64; 7]> = venv
+        .envs()
+        .iter()
+        .map(|e| *e.joints(ArmSide::Right))
+        .collect();
+    assert_eq!(before, after, "no environment stepped");
+    actions[1][0][3] = 0.5;
+    venv.step(&actions).unwrap();
+}

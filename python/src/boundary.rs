@@ -15,7 +15,9 @@ pub const SIDES: [ArmSide; 2] = [ArmSide::Right, ArmSide::Left];
 
 pub fn env_error(e: EnvError) -> PyErr {
     match e {
-        EnvError::NonFiniteAction { .. } => PyValueError::new_err(e.to_string()),
+        EnvError::NonFiniteAction { .. } | EnvError::NonFiniteActionInEnv { .. } => {
+            PyValueError::new_err(e.to_string())
+        }
         _ => PyRuntimeError::new_err(e.to_string()),
     }
 }

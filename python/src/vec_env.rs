@@ -98,17 +98,6 @@ impl VecEnv {
         for ((e, i, k), v) in view.indexed_iter() {
             self.actions[e][i][k] = *v;
         }
-        // All checked before any environment steps: a bad action must not leave some stepped.
-        for (e, pair) in self.actions.iter().enumerate() {
-            for (i, action) in pair.iter().enumerate() {
-                if action.iter().any(|v| !v.is_finite()) {
-                    return Err(PyValueError::new_err(format!(
-                        "environment {e}: {:?} arm action {action:?} is not finite",
-                        SIDES[i]
-                    )));
-                }
-            }
-        }
         let inner = &mut self.inner;
         let acts = &self.actions;
         let results: Vec<StepResult> = py
