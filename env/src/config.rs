@@ -44,6 +44,26 @@ pub enum JointLimitResponse {
     Clamp,
 }
 
+/// How the safety layer uses the arm angle φ, the SRS arm's redundancy (`env.arm_angle`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ArmAngleResolution {
+    /// The IK is solved at the commanded φ only (SPEC §5).
+    #[default]
+    Commanded,
+    /// Where the IK solution at the commanded φ leaves a joint's limits or needs more than the
+    /// joint-step limit, the IK is solved again at arm angles up to ±0.3 rad from it, nearest
+    /// first, and the first solution that respects both is taken: the commanded tool pose with
+    /// another φ, no event. Where none does, the nearest inside the limits (shortened: a
+    /// singularity event), else the solution at the commanded φ (`env.joint_limit` applies).
+    Search,
+}
+
+/// How far `arm_angle = "search"` looks from the commanded arm angle (rad), and its step.
+pub const ARM_ANGLE_SEARCH_RAD: f64 = 0.3;
+/// See [`ARM_ANGLE_SEARCH_RAD`].
+pub const ARM_ANGLE_SEARCH_STEP_RAD: f64 = 0.01;
+
 /// What the safety layer does with an arm whose step would bring one of its links closer than
 /// its Table 4 limit (`env.self_collision`); either way the cycle is a self-collision event (−8).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -100,8 +120,26 @@ pub enum PosVecScale {
 /// The d of [`PosVecScale::Softened`] at which pos_vec has half its full length (m).
 pub const POS_VEC_SOFTENING_M: f64 = 0.05;
 
+/// How T_vec's quat_vec scales the first short-arc slerp step q1 − q_curr
+/// (`env.observation.quat_vec`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum QuatVecScale {
+    /// 5 · (q1 − q_curr) (SPEC §5): ‖·‖ ≈ 0.5 · quat distance, so 0.1 at the final orientation
+    /// tolerance 0.2 and shrinking to nothing inside it.
+    #[default]
+    Step,
+    /// (q1 − q_curr) / (‖q1 − q_curr‖ + 0.02): the direction at full scale near the target
+    /// orientation (‖·‖ = 0.5 at quat distance 0.2, 0.33 at 0.1, 0.83 at 1.0), still monotone.
+    Softened,
+}
+
+/// The ‖q1 − q_curr‖ of [`QuatVecScale::Softened`] at which quat_vec has half its full length:
+/// one tenth of the slerp arc, so a quat distance of about 0.2, the final orientation tolerance.
+pub const QUAT_VEC_SOFTENING: f64 = 0.02;
+
 /// Observation groups of Table 3 (each can be switched off for the Table 8 ablations) and the
-/// scale of pos_vec.
+/// scales of pos_vec and quat_vec.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ObservationGroups {
@@ -121,6 +159,8 @@ pub struct ObservationGroups {
     pub theta_tar: bool,
     /// pos_vec's scale: `box` or `softened` (default: box).
     pub pos_vec: PosVecScale,
+    /// quat_vec's scale: `step` or `softened` (default: step).
+    pub quat_vec: QuatVecScale,
 }
 
 impl Default for ObservationGroups {
@@ -134,6 +174,7 @@ impl Default for ObservationGroups {
             r_lim: true,
             theta_tar: true,
             pos_vec: PosVecScale::Box,
+            quat_vec: QuatVecScale::Step,
         }
     }
 }
@@ -284,6 +325,9 @@ pub struct EnvConfig {
     pub joint_speed_weights: [f64; 7],
     /// What a step that leaves a joint's limits does: `hold` or `clamp` (default: hold).
     pub joint_limit: JointLimitResponse,
+    /// Whether the safety layer may change φ for a step's joint limits and joint speed:
+    /// `commanded` or `search` (default: commanded).
+    pub arm_angle: ArmAngleResolution,
     /// What a step into self-collision does: `hold` or `slide` (default: hold).
     pub self_collision: SelfCollisionResponse,
     /// Cycles after which a round is truncated for both arms (default: 1000).
@@ -321,6 +365,7 @@ impl Default for EnvConfig {
             max_joint_speed_rad_s: std::f64::consts::PI,
             joint_speed_weights: [1.0; 7],
             joint_limit: JointLimitResponse::Hold,
+            arm_angle: ArmAngleResolution::Commanded,
             self_collision: SelfCollisionResponse::Hold,
             max_steps: 1000,
             collision_prone_half_width_m: 0.20,

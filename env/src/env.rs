@@ -18,7 +18,10 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::collision::{CollisionHits, PairDistances, collision_indices};
-use crate::config::{EnvConfig, JointLimitResponse, Scenario, SelfCollisionResponse, SimMode};
+use crate::config::{
+    ARM_ANGLE_SEARCH_RAD, ARM_ANGLE_SEARCH_STEP_RAD, ArmAngleResolution, EnvConfig,
+    JointLimitResponse, Scenario, SelfCollisionResponse, SimMode,
+};
 use crate::curriculum::Curriculum;
 use crate::hindsight::{HindsightGoal, ToolPose};
 use crate::kinematics::ArmFk;
@@ -595,7 +598,7 @@ impl DualArmEnv {
         );
         let desired = Isometry3::from_parts(Translation3::from(position), rotation);
 
-        let Ok(solution) = arm.ik(&desired, arm_angle, &state.joints) else {
+        let Ok(mut solution) = arm.ik(&desired, arm_angle, &state.joints) else {
             return Proposal {
                 joints: state.joints,
                 moves: false,
@@ -605,7 +608,47 @@ impl DualArmEnv {
                 },
             };
         };
+        if c.arm_angle == ArmAngleResolution::Search {
+            solution = self.resolve_with_arm_angle(side, &desired, arm_angle, solution);
+        }
         self.check_joints(side, solution)
+    }
+
+    /// `arm_angle = "search"`: where `solution` leaves the joint limits or the joint-step
+    /// limit, the IK solution at the arm angle nearest `arm_angle_rad` (within
+    /// ±[`ARM_ANGLE_SEARCH_RAD`], + before −) that respects both; else the nearest one inside the
+    /// limits (to be shortened) if `solution` is not; else `solution`.
+    fn resolve_with_arm_angle(
+        &self,
+        side: ArmSide,
+        tool: &Isometry3<f64>,
+        arm_angle_rad: f64,
+        solution: [f64; 7],
+    ) -> [f64; 7] {
+        let arm = self.arm_model(side);
+        let current = &self.arms[index(side)].joints;
+        let fits = |s: &[f64; 7]| arm.within_limits(s) && self.joint_step_ratio(current, s) <= 1.0;
+        if fits(&solution) {
+            return solution;
+        }
+        let steps = (ARM_ANGLE_SEARCH_RAD / ARM_ANGLE_SEARCH_STEP_RAD).round() as i32;
+        let mut within_limits = None;
+        for k in (1..=steps).flat_map(|k| [k, -k]) {
+            let phi = wrap_angle(arm_angle_rad + f64::from(k) * ARM_ANGLE_SEARCH_STEP_RAD);
+            let Ok(s) = arm.ik(tool, phi, current) else {
+                continue;
+            };
+            if fits(&s) {
+                return s;
+            }
+            if within_limits.is_none() && arm.within_limits(&s) {
+                within_limits = Some(s);
+            }
+        }
+        match within_limits {
+            Some(s) if !arm.within_limits(&solution) => s,
+            _ => solution,
+        }
     }
 
     /// The safety layer on one arm's proposed joints: reach (R_lim > 1), joint limit (hold or
@@ -710,12 +753,16 @@ impl DualArmEnv {
     /// The singularity clamp: where the largest weighted joint step exceeds the limit, the
     /// whole step from `current` is shortened, keeping its direction in joint space (as the
     /// authors' controller does). Returns whether it was shortened.
-    fn shorten_to_joint_step(&self, current: &[f64; 7], joints: &mut [f64; 7]) -> bool {
+    fn joint_step_ratio(&self, current: &[f64; 7], joints: &[f64; 7]) -> f64 {
         let c = &self.config;
-        let ratio = (0..7)
+        (0..7)
             .map(|k| c.joint_speed_weights[k] * (joints[k] - current[k]).abs())
             .fold(0.0, f64::max)
-            / c.max_joint_step_rad();
+            / c.max_joint_step_rad()
+    }
+
+    fn shorten_to_joint_step(&self, current: &[f64; 7], joints: &mut [f64; 7]) -> bool {
+        let ratio = self.joint_step_ratio(current, joints);
         if ratio > 1.0 {
             for (j, cur) in joints.iter_mut().zip(current) {
                 *j = cur + (*j - cur) / ratio;

@@ -8,7 +8,9 @@
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::config::{ObservationGroups, POS_VEC_SOFTENING_M, PosVecScale};
+use crate::config::{
+    ObservationGroups, POS_VEC_SOFTENING_M, PosVecScale, QUAT_VEC_SOFTENING, QuatVecScale,
+};
 use crate::robot::JointLimits;
 
 /// The full observation length of Table 3.
@@ -119,21 +121,26 @@ pub struct GoalInput<'a> {
 }
 
 /// T_vec without quat_rev: pos_vec (3) and quat_vec (4).
-fn t_vec_values(g: &GoalInput, pos_vec: PosVecScale) -> [f64; 7] {
+fn t_vec_values(g: &GoalInput, groups: &ObservationGroups) -> [f64; 7] {
     let d = g.tool_position - g.target_position;
-    let v = match pos_vec {
+    let v = match groups.pos_vec {
         PosVecScale::Box => d / g.box_half_size_m,
         PosVecScale::Softened => d / (d.norm() + POS_VEC_SOFTENING_M),
     };
     let (q1, _) = slerp_first_steps(&g.tool_quat, &g.target_quat);
+    let step: [f64; 4] = std::array::from_fn(|i| q1[i] - g.tool_quat[i]);
+    let scale = match groups.quat_vec {
+        QuatVecScale::Step => QUAT_STEP_SCALE,
+        QuatVecScale::Softened => 1.0 / (dot4(&step, &step).sqrt() + QUAT_VEC_SOFTENING),
+    };
     [
         v.x,
         v.y,
         v.z,
-        QUAT_STEP_SCALE * (q1[0] - g.tool_quat[0]),
-        QUAT_STEP_SCALE * (q1[1] - g.tool_quat[1]),
-        QUAT_STEP_SCALE * (q1[2] - g.tool_quat[2]),
-        QUAT_STEP_SCALE * (q1[3] - g.tool_quat[3]),
+        scale * step[0],
+        scale * step[1],
+        scale * step[2],
+        scale * step[3],
     ]
 }
 
@@ -249,12 +256,22 @@ impl ObservationSpec {
                 -bound,
                 bound,
             );
+            let (norm, bound) = match groups.quat_vec {
+                QuatVecScale::Step => (
+                    "5 · (q1 − q_curr), q1 the first of 10 short-arc slerp steps",
+                    0.8,
+                ),
+                QuatVecScale::Softened => (
+                    "(q1 − q_curr) / (‖q1 − q_curr‖ + 0.02), q1 the first of 10 short-arc slerp steps",
+                    1.0,
+                ),
+            };
             add(
                 "t_vec",
                 &["quat_vec_w", "quat_vec_x", "quat_vec_y", "quat_vec_z"],
-                "5 · (q1 − q_curr), q1 the first of 10 short-arc slerp steps",
-                -0.8,
-                0.8,
+                norm,
+                -bound,
+                bound,
             );
         }
         if groups.quat_rev {
@@ -337,9 +354,7 @@ impl ObservationSpec {
         }
         let goal = input.goal();
         if g.t_vec {
-            t_vec_values(&goal, g.pos_vec)
-                .into_iter()
-                .for_each(&mut push);
+            t_vec_values(&goal, g).into_iter().for_each(&mut push);
         }
         if g.quat_rev {
             quat_rev_values(&goal).into_iter().for_each(&mut push);
@@ -370,7 +385,7 @@ impl ObservationSpec {
         let g = &self.groups;
         let mut k = if g.s_curr { 8 } else { 0 };
         if g.t_vec {
-            for v in t_vec_values(goal, g.pos_vec) {
+            for v in t_vec_values(goal, g) {
                 out[k] = v as f32;
                 k += 1;
             }

@@ -10,12 +10,14 @@ use std::sync::Arc;
 
 use dual_arm_env::collision::{PairDistances, segment_distance_m};
 use dual_arm_env::config::{
-    EnvConfig, JointLimitResponse, ObservationGroups, POS_VEC_SOFTENING_M, Parallelism,
-    PosVecScale, Scenario, SelfCollisionResponse, SimMode,
+    ArmAngleResolution, EnvConfig, JointLimitResponse, ObservationGroups, POS_VEC_SOFTENING_M,
+    Parallelism, PosVecScale, QUAT_VEC_SOFTENING, QuatVecScale, Scenario, SelfCollisionResponse,
+    SimMode,
 };
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::{DualArmEnv, StepResult};
 use dual_arm_env::observation::ObservationSpec;
+use dual_arm_env::reward::quat_distance;
 use dual_arm_env::task::{
     ArmTask, Task, TaskSampler, arm_capsules, fixed_tool_rotation, sample_joints,
 };
@@ -502,6 +504,90 @@ fn turning_joint_7_past_its_limit_raises_joint_limit_and_holds() {
 }
 
 #[test]
+fn arm_angle_search_keeps_the_commanded_tool_pose_inside_joint_limits_and_joint_step() {
+    let robot = robot();
+    let lab_clamp = |arm_angle| EnvConfig {
+        joint_limit: JointLimitResponse::Clamp,
+        arm_angle,
+        max_joint_speed_rad_s: 41.25,
+        joint_speed_weights: [1.0, 3.0, 1.0, 3.0, 1.0, 3.0, 1.0],
+        ..EnvConfig::default()
+    };
+    let config = lab_clamp(ArmAngleResolution::Search);
+    let mut env = DualArmEnv::new(Arc::clone(&robot), &config, 21, 1.0).unwrap();
+    // The same cycles at the commanded φ, each started from the searching env's state.
+    let commanded = lab_clamp(ArmAngleResolution::Commanded);
+    let mut fixed = DualArmEnv::new(Arc::clone(&robot), &commanded, 21, 1.0).unwrap();
+    let c = final_curriculum();
+    let mut rng = ChaCha8Rng::seed_from_u64(8);
+    // Cycles with a joint-limit / singularity event at the commanded φ, and those resolved.
+    let (mut limit, mut limit_resolved, mut step, mut step_resolved) = (0, 0, 0, 0);
+    for _ in 0..20_000 {
+        if env.round_over() {
+            env.reset(1.0).unwrap();
+        }
+        fixed.restore(&env.snapshot());
+        let sides = [ArmSide::Right, ArmSide::Left];
+        let before = sides.map(|s| (env.tool_pose(s), env.arm_angle_rad(s), *env.joints(s)));
+        let mut actions = [[0.0f32; 8]; 2];
+        for v in actions.iter_mut().flatten() {
+            *v = rng.random_range(-1.0..=1.0);
+        }
+        let r = env.step(&actions, &c).unwrap();
+        let rf = fixed.step(&actions, &c).unwrap();
+        for (i, side) in sides.into_iter().enumerate() {
+            let (e, ef) = (r.arm(side).events, rf.arm(side).events);
+            if e.self_collision || ef.self_collision {
+                // Held (self-collision hold) from proposals that may differ: not compared.
+                continue;
+            }
+            if !ef.joint_limit && !ef.singularity {
+                // Nothing to resolve: the same cycle.
+                assert_eq!(env.joints(side), fixed.joints(side));
+                assert_eq!(e, ef);
+                continue;
+            }
+            // Never an event the commanded φ did not have.
+            assert!(!e.joint_limit || ef.joint_limit, "{e:?} {ef:?}");
+            limit += usize::from(ef.joint_limit);
+            step += usize::from(ef.singularity && !ef.joint_limit);
+            if e.joint_limit || e.singularity {
+                continue;
+            }
+            limit_resolved += usize::from(ef.joint_limit);
+            step_resolved += usize::from(ef.singularity && !ef.joint_limit);
+            // Resolved: inside the limits, within the joint step, the tool where the action put
+            // it, only φ moved (by ≤ 0.3 rad from the commanded one).
+            let arm = robot.arm(side);
+            let (tool, phi, joints) = before[i];
+            let after = *env.joints(side);
+            assert!(arm.within_limits(&after));
+            for k in 0..7 {
+                let w = commanded.joint_speed_weights[k];
+                assert!(w * (after[k] - joints[k]).abs() <= 0.33 + 1e-9, "joint {k}");
+            }
+            let a = actions[i].map(f64::from);
+            let commanded_phi = phi + a[7] * PI * config.action_arm_angle_scale;
+            let dphi = (env.arm_angle_rad(side) - commanded_phi + PI).rem_euclid(TAU) - PI;
+            assert!(dphi.abs() <= 0.3 + 1e-9 && dphi.abs() > 1e-3, "Δφ {dphi}");
+            let tool_after = env.tool_pose(side);
+            for k in 0..3 {
+                let expected = tool.position_m[k] + a[k] * config.action_pos_scale_m;
+                assert!((tool_after.position_m[k] - expected).abs() < 1e-9);
+            }
+            let raw: [f64; 4] =
+                std::array::from_fn(|k| tool.quat[k] + a[3 + k] * config.action_quat_scale);
+            let norm = raw.iter().map(|v| v * v).sum::<f64>().sqrt();
+            assert!(quat_distance(&tool_after.quat, &raw.map(|v| v / norm)) < 1e-9);
+        }
+    }
+    // Measured: 271 of 425 joint-limit and 289 of 752 joint-step cycles of random actions.
+    assert!(limit >= 100 && step >= 100, "{limit} / {step} event cycles");
+    assert!(limit_resolved * 2 >= limit, "{limit_resolved} of {limit}");
+    assert!(step_resolved * 4 >= step, "{step_resolved} of {step}");
+}
+
+#[test]
 fn with_clamping_a_joint_past_its_limit_stops_at_the_limit_and_the_arm_moves_on() {
     let robot = iiwa_robot();
     let arm = &robot.right;
@@ -616,15 +702,34 @@ fn a_round_longer_than_max_steps_is_truncated_not_terminated() {
     assert!((f64::from(r.right.reward) - expected).abs() < 1e-5);
 }
 
+/// The two T_vec settings the configs use: the SPEC's scales and the softened ones.
+const T_VEC_SCALES: [(PosVecScale, QuatVecScale); 2] = [
+    (PosVecScale::Box, QuatVecScale::Step),
+    (PosVecScale::Softened, QuatVecScale::Softened),
+];
+
+/// The first of 10 short-arc slerp steps from `q` toward `q_tar`, in closed form.
+fn first_slerp_step(q: &[f64; 4], q_tar: &[f64; 4]) -> [f64; 4] {
+    let dot: f64 = (0..4).map(|i| q[i] * q_tar[i]).sum();
+    let t = q_tar.map(|c| c * dot.signum());
+    let omega = dot.abs().min(1.0).acos();
+    if omega < 1e-9 {
+        return *q;
+    }
+    let (a, b) = ((0.9 * omega).sin(), (0.1 * omega).sin());
+    std::array::from_fn(|i| (a * q[i] + b * t[i]) / omega.sin())
+}
+
 #[test]
-fn pos_vec_is_the_tool_to_target_vector_at_its_configured_scale() {
+fn t_vec_is_the_tool_to_target_vector_and_slerp_step_at_their_configured_scales() {
     let robot = robot();
     // Upper arm + forearm + end link of the shipped robot.
     let box_half_size_m = 0.29 + 0.27 + 0.24;
-    for pos_vec in [PosVecScale::Box, PosVecScale::Softened] {
+    for (pos_vec, quat_vec) in T_VEC_SCALES {
         let config = EnvConfig {
             observation: ObservationGroups {
                 pos_vec,
+                quat_vec,
                 ..ObservationGroups::default()
             },
             ..EnvConfig::default()
@@ -632,55 +737,80 @@ fn pos_vec_is_the_tool_to_target_vector_at_its_configured_scale() {
         let c = final_curriculum();
         let mut env = DualArmEnv::new(Arc::clone(&robot), &config, 2, 1.0).unwrap();
         let mut rng = ChaCha8Rng::seed_from_u64(5);
-        let mut smallest = f64::INFINITY;
+        let (mut closest_m, mut closest_quat) = (f64::INFINITY, f64::INFINITY);
         for _ in 0..300 {
             if env.round_over() {
                 env.reset(1.0).unwrap();
             }
             for side in [ArmSide::Right, ArmSide::Left] {
-                let tool = env.tool_pose(side).position_m;
-                let target = env.goal(side).pose.position_m;
-                let d: [f64; 3] = std::array::from_fn(|k| tool[k] - target[k]);
+                let tool = env.tool_pose(side);
+                let target = env.goal(side).pose;
+                let d: [f64; 3] =
+                    std::array::from_fn(|k| tool.position_m[k] - target.position_m[k]);
                 let norm = d.iter().map(|v| v * v).sum::<f64>().sqrt();
-                smallest = smallest.min(norm);
+                closest_m = closest_m.min(norm);
                 let scale = match pos_vec {
                     PosVecScale::Box => box_half_size_m,
                     PosVecScale::Softened => norm + POS_VEC_SOFTENING_M,
                 };
-                let obs = &env.observation(side)[8..11];
+                let obs = env.observation(side);
                 for k in 0..3 {
                     let expected = d[k] / scale;
-                    assert!((f64::from(obs[k]) - expected).abs() < 1e-6, "{pos_vec:?}");
+                    assert!(
+                        (f64::from(obs[8 + k]) - expected).abs() < 1e-6,
+                        "{pos_vec:?}"
+                    );
+                }
+                let q1 = first_slerp_step(&tool.quat, &target.quat);
+                let step: [f64; 4] = std::array::from_fn(|k| q1[k] - tool.quat[k]);
+                let step_norm = step.iter().map(|v| v * v).sum::<f64>().sqrt();
+                closest_quat = closest_quat.min(quat_distance(&tool.quat, &target.quat));
+                let scale = match quat_vec {
+                    QuatVecScale::Step => 5.0,
+                    QuatVecScale::Softened => 1.0 / (step_norm + QUAT_VEC_SOFTENING),
+                };
+                for k in 0..4 {
+                    let expected = step[k] * scale;
+                    assert!(
+                        (f64::from(obs[11 + k]) - expected).abs() < 1e-6,
+                        "{quat_vec:?}"
+                    );
                 }
             }
             // Straight at the targets, so that some cycles are close to them.
             let mut actions = [[0.0f32; 8]; 2];
             for (i, side) in [ArmSide::Right, ArmSide::Left].into_iter().enumerate() {
                 let o = env.observation(side);
-                for k in 0..3 {
+                for k in 0..7 {
+                    let gain = if k < 3 { -50.0 } else { 50.0 };
                     actions[i][k] =
-                        (-o[8 + k] * 50.0).clamp(-1.0, 1.0) + rng.random_range(-0.1..0.1);
+                        (o[8 + k] * gain).clamp(-1.0, 1.0) + rng.random_range(-0.1..0.1);
                 }
             }
             env.step(&actions, &c).unwrap();
         }
-        assert!(smallest < 0.05, "{pos_vec:?}: closest {smallest:.3} m");
+        assert!(closest_m < 0.05, "{pos_vec:?}: closest {closest_m:.3} m");
+        assert!(
+            closest_quat < 0.1,
+            "{quat_vec:?}: closest {closest_quat:.3}"
+        );
     }
 }
 
 #[test]
 fn observations_are_finite_and_within_their_documented_bounds() {
-    for pos_vec in [PosVecScale::Box, PosVecScale::Softened] {
-        observations_within_bounds(pos_vec);
+    for (pos_vec, quat_vec) in T_VEC_SCALES {
+        observations_within_bounds(pos_vec, quat_vec);
     }
 }
 
-fn observations_within_bounds(pos_vec: PosVecScale) {
+fn observations_within_bounds(pos_vec: PosVecScale, quat_vec: QuatVecScale) {
     let robot = robot();
     let config = EnvConfig {
         max_steps: 200,
         observation: ObservationGroups {
             pos_vec,
+            quat_vec,
             ..ObservationGroups::default()
         },
         ..EnvConfig::default()

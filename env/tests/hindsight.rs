@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use dual_arm_env::config::{EnvConfig, ObservationGroups, PosVecScale, Scenario};
+use dual_arm_env::config::{EnvConfig, ObservationGroups, PosVecScale, QuatVecScale, Scenario};
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::DualArmEnv;
 use dual_arm_env::hindsight::{ArmTransitionPoses, HindsightGoal, relabel};
@@ -20,16 +20,20 @@ fn robot() -> Arc<DualArmRobot> {
 
 #[test]
 fn relabelling_with_the_rounds_own_target_gives_the_transition_back() {
-    for pos_vec in [PosVecScale::Box, PosVecScale::Softened] {
-        relabelling_gives_the_transition_back(pos_vec);
+    for (pos_vec, quat_vec) in [
+        (PosVecScale::Box, QuatVecScale::Step),
+        (PosVecScale::Softened, QuatVecScale::Softened),
+    ] {
+        relabelling_gives_the_transition_back(pos_vec, quat_vec);
     }
 }
 
-fn relabelling_gives_the_transition_back(pos_vec: PosVecScale) {
+fn relabelling_gives_the_transition_back(pos_vec: PosVecScale, quat_vec: QuatVecScale) {
     let robot = robot();
     let config = EnvConfig {
         observation: ObservationGroups {
             pos_vec,
+            quat_vec,
             ..ObservationGroups::default()
         },
         scenario: Scenario::CollisionProne,
