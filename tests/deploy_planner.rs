@@ -332,7 +332,7 @@ fn exporting_again_replaces_the_bundle_and_a_foreign_folder_is_refused() {
 #[test]
 fn planner_held_escape_replays_the_evaluations_held_escape_run() {
     // The evaluation's `sac` with held escape 1 (Burn policies, `HeldEscape` seeded per task)
-    // on Table 5 tasks with holds, replayed through `Planner::step` with the same seed: the same
+    // on Table 7 tasks with holds, replayed through `Planner::step` with the same seed: the same
     // random actions at the same cycles give the same joint targets.
     let dir = scratch("held-escape");
     let bundle = shipped_bundle(&dir, false);
@@ -342,8 +342,8 @@ fn planner_held_escape_replays_the_evaluations_held_escape_run() {
     let sac =
         SacPlanner::load(&resolve_checkpoint(&shipped_checkpoint()).unwrap(), &config).unwrap();
     let spec = TaskListSpec {
-        scenario: Scenario::Random,
-        // With the sliding safety layer holds are rare: enough tasks for a few with one.
+        // With the sliding safety layer holds are rare; the collision-prone zone has a few.
+        scenario: Scenario::CollisionProne,
         tasks: 200,
         seed: 0,
         trajectory_tasks: 200,
