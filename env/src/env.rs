@@ -750,9 +750,8 @@ impl DualArmEnv {
         (clear && moves).then_some(joints)
     }
 
-    /// The singularity clamp: where the largest weighted joint step exceeds the limit, the
-    /// whole step from `current` is shortened, keeping its direction in joint space (as the
-    /// authors' controller does). Returns whether it was shortened.
+    /// The largest weighted joint step from `current` to `joints` over the per-cycle limit
+    /// (above 1: the singularity clamp shortens it).
     fn joint_step_ratio(&self, current: &[f64; 7], joints: &[f64; 7]) -> f64 {
         let c = &self.config;
         (0..7)
@@ -761,6 +760,9 @@ impl DualArmEnv {
             / c.max_joint_step_rad()
     }
 
+    /// The singularity clamp: where the largest weighted joint step exceeds the limit, the
+    /// whole step from `current` is shortened, keeping its direction in joint space (as the
+    /// authors' controller does). Returns whether it was shortened.
     fn shorten_to_joint_step(&self, current: &[f64; 7], joints: &mut [f64; 7]) -> bool {
         let ratio = self.joint_step_ratio(current, joints);
         if ratio > 1.0 {
