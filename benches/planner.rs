@@ -86,7 +86,7 @@ impl Loop {
     }
 
     fn new_targets(&mut self) {
-        for (i, side) in [ArmSide::Right, ArmSide::Left].into_iter().enumerate() {
+        for (i, side) in ArmSide::BOTH.into_iter().enumerate() {
             let arm = self.planner.robot().arm(side);
             let lim = arm.limits();
             let q: [f64; 7] = std::array::from_fn(|j| {

@@ -89,9 +89,8 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     };
     let tolerances = Curriculum::final_values(config.curriculum);
     let mut robot_sim = DualArmEnv::new(robot, &config, 1, 1.0)?;
-    let targets = |env: &DualArmEnv| {
-        [ArmSide::Right, ArmSide::Left].map(|s| ToolTarget::from_isometry(&env.target_tool(s)))
-    };
+    let targets =
+        |env: &DualArmEnv| ArmSide::BOTH.map(|s| ToolTarget::from_isometry(&env.target_tool(s)));
     let mut target = targets(&robot_sim);
 
     let mut latencies_us = Vec::with_capacity(args.cycles);

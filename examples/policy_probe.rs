@@ -24,7 +24,6 @@ use nalgebra::Vector3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-const SIDES: [ArmSide; 2] = [ArmSide::Right, ArmSide::Left];
 /// Every this many cycles the critics are probed.
 const PROBE_EVERY: usize = 7;
 /// Finite-difference step of the critics' action gradient.
@@ -117,7 +116,7 @@ fn main() -> anyhow::Result<()> {
         env.reset(curriculum.range)?;
         loop {
             let mut actions = [[0.0f32; 8]; 2];
-            for (i, side) in SIDES.into_iter().enumerate() {
+            for (i, side) in ArmSide::BOTH.into_iter().enumerate() {
                 let obs = env.observation(side);
                 actions[i].copy_from_slice(&agents[i].act(obs, !sampled, &mut rng));
                 let to = env.target_tool(side).translation.vector
@@ -139,11 +138,11 @@ fn main() -> anyhow::Result<()> {
             }
             let r = env.step(&actions, &curriculum)?;
             cycles += 1;
-            for (i, side) in SIDES.into_iter().enumerate() {
+            for (i, side) in ArmSide::BOTH.into_iter().enumerate() {
                 held[i] += usize::from(r.arm(side).held);
             }
             if r.round_ended {
-                for (i, side) in SIDES.into_iter().enumerate() {
+                for (i, side) in ArmSide::BOTH.into_iter().enumerate() {
                     if env.reached(side) {
                         reached[i] += 1;
                     } else {

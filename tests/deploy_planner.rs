@@ -28,8 +28,6 @@ use dual_arm_sac::sac::{LayerWeights, PolicyInference, PolicyNetwork, SacConfig}
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-const SIDES: [ArmSide; 2] = [ArmSide::Right, ArmSide::Left];
-
 /// Action agreement of two f32 forward passes. Not 1e-6: sums of 256 products rounded in a
 /// different order, and the rounding grows with the weights. Measured, each pass against the
 /// exact (f64) value of the same f32 weights: up to 4e-6 on the first shipped policy, 1.4e-5 on
@@ -223,16 +221,16 @@ fn planner_step_gives_the_joint_targets_of_the_training_policy_and_environment()
         planner.reset();
         let targets = training_targets(&task);
         for _ in 0..150 {
-            let joints = SIDES.map(|s| *env.joints(s));
+            let joints = ArmSide::BOTH.map(|s| *env.joints(s));
             // Training side: Burn policy on the env's observation, env step.
             let mut actions = [[0.0f32; 8]; 2];
-            for (i, side) in SIDES.into_iter().enumerate() {
+            for (i, side) in ArmSide::BOTH.into_iter().enumerate() {
                 policies[i].mean_action_into(env.observation(side), 1, &mut actions[i]);
             }
             let out = planner
                 .step(&joints[0], &joints[1], &targets[0], &targets[1])
                 .unwrap();
-            for (i, side) in SIDES.into_iter().enumerate() {
+            for (i, side) in ArmSide::BOTH.into_iter().enumerate() {
                 assert_eq!(planner.last_observation(side), env.observation(side));
                 // An arm that has reached is held by both sides; its policy does not run.
                 assert_eq!(out.arm(side).active, !env.reached(side));
@@ -247,7 +245,7 @@ fn planner_step_gives_the_joint_targets_of_the_training_policy_and_environment()
                 );
             }
             let r = env.step(&actions, &curriculum).unwrap();
-            for side in SIDES {
+            for side in ArmSide::BOTH {
                 let (ours, theirs) = (out.arm(side), r.arm(side));
                 for (a, b) in ours.joint_targets_rad.iter().zip(env.joints(side)) {
                     worst_joint = worst_joint.max((a - b).abs());
@@ -369,7 +367,7 @@ fn planner_held_escape_replays_the_evaluations_held_escape_run() {
             let out = planner
                 .step(&joints[0], &joints[1], &targets[0], &targets[1])
                 .unwrap();
-            for (k, side) in SIDES.into_iter().enumerate() {
+            for (k, side) in ArmSide::BOTH.into_iter().enumerate() {
                 held_cycles += usize::from(out.arm(side).held);
                 for (a, b) in out.arm(side).joint_targets_rad.iter().zip(&next[k]) {
                     worst = worst.max((a - b).abs());

@@ -283,7 +283,7 @@ fn replay_matches_the_environment(config: &TrainConfig, name: &str) -> Replayed 
     let robot = Arc::new(DualArmRobot::load(&config.robot.role_map).unwrap());
     let mut venv = VecEnv::new(robot, &config.env, config.train.seed).unwrap();
     let (n, dim) = (venv.len(), config.sac.obs_dim);
-    let sides = [ArmSide::Right, ArmSide::Left];
+    let sides = ArmSide::BOTH;
     let mut covered = Replayed::default();
     // Per environment and arm: the stored transitions, oldest first.
     let mut queues: Vec<[VecDeque<Stored>; 2]> = (0..n)

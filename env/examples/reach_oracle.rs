@@ -78,7 +78,7 @@ fn main() -> anyhow::Result<()> {
                 match controller {
                     Controller::Straight => {}
                     Controller::StraightPhi => {
-                        for (i, side) in [ArmSide::Right, ArmSide::Left].into_iter().enumerate() {
+                        for (i, side) in ArmSide::BOTH.into_iter().enumerate() {
                             let arm = env.robot().arm(side);
                             let target_phi = arm.arm_angle(env.target_joints(side));
                             let d = target_phi - env.arm_angle_rad(side);
@@ -94,7 +94,7 @@ fn main() -> anyhow::Result<()> {
                         }
                     }
                 }
-                let before: Vec<_> = [ArmSide::Right, ArmSide::Left]
+                let before: Vec<_> = ArmSide::BOTH
                     .into_iter()
                     .map(|side| {
                         (
@@ -150,7 +150,7 @@ fn main() -> anyhow::Result<()> {
                     }
                 }
                 if r.round_ended {
-                    for (i, side) in [ArmSide::Right, ArmSide::Left].into_iter().enumerate() {
+                    for (i, side) in ArmSide::BOTH.into_iter().enumerate() {
                         reached[i] += usize::from(env.reached(side));
                     }
                     both += usize::from(r.round_succeeded);

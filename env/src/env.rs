@@ -351,8 +351,6 @@ pub struct DualArmEnv {
     tracking_error_rad: f64,
 }
 
-const SIDES: [ArmSide; 2] = [ArmSide::Right, ArmSide::Left];
-
 fn index(side: ArmSide) -> usize {
     match side {
         ArmSide::Right => 0,
@@ -786,7 +784,7 @@ impl DualArmEnv {
         if self.round_over {
             return Err(EnvError::RoundOver);
         }
-        for side in SIDES {
+        for side in ArmSide::BOTH {
             let action = actions[index(side)];
             if action.iter().any(|v| !v.is_finite()) {
                 return Err(EnvError::NonFiniteAction { side, action });
@@ -809,7 +807,7 @@ impl DualArmEnv {
         if self.round_over {
             return Err(EnvError::RoundOver);
         }
-        for side in SIDES {
+        for side in ArmSide::BOTH {
             let joints = targets_rad[index(side)];
             if joints.iter().any(|v| !v.is_finite()) {
                 return Err(EnvError::NonFiniteJoints { side, joints });
@@ -834,7 +832,7 @@ impl DualArmEnv {
             events: Events::default(),
         }; 2];
         proposals[1].joints = self.arms[1].joints;
-        for side in SIDES {
+        for side in ArmSide::BOTH {
             let i = index(side);
             if active[i] {
                 proposals[i] = propose(self, side);
@@ -860,7 +858,7 @@ impl DualArmEnv {
                 events.self_collision = true;
                 let slide = (self.config.self_collision == SelfCollisionResponse::Slide
                     && !slid[i])
-                    .then(|| self.slide(SIDES[i], &proposals[i].joints))
+                    .then(|| self.slide(ArmSide::BOTH[i], &proposals[i].joints))
                     .flatten();
                 slid[i] = true;
                 proposals[i] = match slide {
@@ -887,7 +885,7 @@ impl DualArmEnv {
         ];
         match &mut self.world {
             None => {
-                for side in SIDES {
+                for side in ArmSide::BOTH {
                     let i = index(side);
                     let arm = self.robot.arm(side);
                     self.arms[i].set_joints(arm, &proposals[i].joints);
@@ -953,7 +951,7 @@ impl DualArmEnv {
             pos_error_m: self.arms[i].pos_error_m(),
             quat_error: self.arms[i].quat_error(),
             collision_indices: c_idx[i],
-            tool: self.tool_pose(SIDES[i]),
+            tool: self.tool_pose(ArmSide::BOTH[i]),
             joints_rad: self.arms[i].joints,
         };
         Ok(StepResult {
@@ -984,7 +982,7 @@ impl DualArmEnv {
         keep_quat_sign: bool,
         curriculum: &Curriculum,
     ) -> Result<[bool; 2], EnvError> {
-        for side in SIDES {
+        for side in ArmSide::BOTH {
             let m = &arms[index(side)];
             if m.joints_rad.iter().any(|v| !v.is_finite()) {
                 return Err(EnvError::NonFiniteJoints {
@@ -1001,7 +999,7 @@ impl DualArmEnv {
             }
         }
         let mut reached = [false; 2];
-        for side in SIDES {
+        for side in ArmSide::BOTH {
             let i = index(side);
             let m = &arms[i];
             let arm = self.robot.arm(side);
@@ -1038,7 +1036,7 @@ impl DualArmEnv {
         let d = self.distances(&self.arms[0].fk, &self.arms[1].fk);
         let per_arm = [d.for_right(), d.for_left()];
         let c = per_arm.map(|d| collision_indices(&d, &self.limits_m));
-        for side in SIDES {
+        for side in ArmSide::BOTH {
             let i = index(side);
             let arm = self.robot.arm(side);
             let s = &self.arms[i];
@@ -1087,7 +1085,7 @@ impl DualArmEnv {
 
     /// Continues from a snapshot (in `dynamic` mode the bodies restart at rest there).
     pub fn restore(&mut self, snapshot: &EnvSnapshot) {
-        for side in SIDES {
+        for side in ArmSide::BOTH {
             let i = index(side);
             let a = &snapshot.arms[i];
             let arm = self.robot.arm(side);

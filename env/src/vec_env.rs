@@ -106,7 +106,7 @@ impl VecEnv {
         );
         // All checked before any environment steps: a bad action must not leave some stepped.
         for (env, pair) in actions.iter().enumerate() {
-            for (action, side) in pair.iter().zip([ArmSide::Right, ArmSide::Left]) {
+            for (action, side) in pair.iter().zip(ArmSide::BOTH) {
                 if action.iter().any(|v| !v.is_finite()) {
                     return Err(EnvError::NonFiniteActionInEnv {
                         env,

@@ -53,7 +53,7 @@ fn dynamic_mode_stays_finite_and_tracks_the_ik_targets() {
         for step in [&r.right, &r.left] {
             assert!(step.observation.iter().all(|v| v.is_finite()));
         }
-        for side in [ArmSide::Right, ArmSide::Left] {
+        for side in ArmSide::BOTH {
             assert!(env.joints(side).iter().all(|q| q.is_finite()));
         }
         if r.round_ended {

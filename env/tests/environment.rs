@@ -248,7 +248,7 @@ fn sliding_never_ends_a_cycle_in_self_collision() {
             }
             let r = env.step(&actions, &curriculum).unwrap();
             assert!(clear_of_self_collision(&env));
-            for side in [ArmSide::Right, ArmSide::Left] {
+            for side in ArmSide::BOTH {
                 held += usize::from(r.arm(side).held && r.arm(side).events.self_collision);
                 collisions += usize::from(r.arm(side).events.self_collision);
             }
@@ -527,7 +527,7 @@ fn arm_angle_search_keeps_the_commanded_tool_pose_inside_joint_limits_and_joint_
             env.reset(1.0).unwrap();
         }
         fixed.restore(&env.snapshot());
-        let sides = [ArmSide::Right, ArmSide::Left];
+        let sides = ArmSide::BOTH;
         let before = sides.map(|s| (env.tool_pose(s), env.arm_angle_rad(s), *env.joints(s)));
         let mut actions = [[0.0f32; 8]; 2];
         for v in actions.iter_mut().flatten() {
@@ -742,7 +742,7 @@ fn t_vec_is_the_tool_to_target_vector_and_slerp_step_at_their_configured_scales(
             if env.round_over() {
                 env.reset(1.0).unwrap();
             }
-            for side in [ArmSide::Right, ArmSide::Left] {
+            for side in ArmSide::BOTH {
                 let tool = env.tool_pose(side);
                 let target = env.goal(side).pose;
                 let d: [f64; 3] =
@@ -779,7 +779,7 @@ fn t_vec_is_the_tool_to_target_vector_and_slerp_step_at_their_configured_scales(
             }
             // Straight at the targets, so that some cycles are close to them.
             let mut actions = [[0.0f32; 8]; 2];
-            for (i, side) in [ArmSide::Right, ArmSide::Left].into_iter().enumerate() {
+            for (i, side) in ArmSide::BOTH.into_iter().enumerate() {
                 let o = env.observation(side);
                 for k in 0..7 {
                     let gain = if k < 3 { -50.0 } else { 50.0 };
@@ -1141,7 +1141,7 @@ fn held_is_an_active_arm_that_did_not_move() {
             *v = rng.random_range(-1.0..=1.0);
         }
         let r = env.step(&actions, &curriculum).unwrap();
-        for (i, side) in [ArmSide::Right, ArmSide::Left].into_iter().enumerate() {
+        for (i, side) in ArmSide::BOTH.into_iter().enumerate() {
             let step = r.arm(side);
             assert_eq!(step.held, env.held(side));
             let still = *env.joints(side) == before[i];

@@ -108,7 +108,7 @@ fn compare_with_k(role_map: &str, role_links: [[&str; 4]; 2], seed: u64) {
     let chain = k::Chain::<f64>::from_urdf_file(&robot.urdf_path).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut worst = 0.0f64;
-    for (side, links) in [ArmSide::Right, ArmSide::Left].into_iter().zip(role_links) {
+    for (side, links) in ArmSide::BOTH.into_iter().zip(role_links) {
         let arm = robot.arm(side);
         for _ in 0..1000 {
             let l = arm.limits();

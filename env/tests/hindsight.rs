@@ -54,7 +54,7 @@ fn relabelling_gives_the_transition_back(pos_vec: PosVecScale, quat_vec: QuatVec
         if env.round_over() {
             env.reset(0.5).unwrap();
         }
-        let sides = [ArmSide::Right, ArmSide::Left];
+        let sides = ArmSide::BOTH;
         let before = sides.map(|s| (env.observation(s).to_vec(), env.tool_pose(s), env.goal(s)));
         let mut actions = [[0.0f32; 8]; 2];
         for v in actions.iter_mut().flatten() {

@@ -12,8 +12,6 @@ use dual_arm_env::{ArmSide, DualArmRobot};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-const SIDES: [ArmSide; 2] = [ArmSide::Right, ArmSide::Left];
-
 fn robot() -> Arc<DualArmRobot> {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/dual_arm.toml");
     Arc::new(DualArmRobot::load(&path).expect("default robot loads"))
@@ -29,7 +27,7 @@ fn config() -> EnvConfig {
 /// What a deployed planner would measure and know about `env`'s arms.
 fn measured(env: &DualArmEnv) -> [MeasuredArm; 2] {
     let snap = env.snapshot();
-    SIDES.map(|side| {
+    ArmSide::BOTH.map(|side| {
         let i = side as usize;
         MeasuredArm {
             joints_rad: *env.joints(side),
@@ -51,7 +49,7 @@ fn a_measured_copy_observes_and_steps_exactly_like_the_original() {
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let mut events = 0;
     for cycle in 0..200 {
-        for side in SIDES {
+        for side in ArmSide::BOTH {
             assert_eq!(
                 copy.observation(side),
                 original.observation(side),
@@ -62,7 +60,7 @@ fn a_measured_copy_observes_and_steps_exactly_like_the_original() {
             std::array::from_fn(|_| std::array::from_fn(|_| rng.random_range(-1.0..1.0)));
         let a = original.step(&actions, &curriculum).unwrap();
         let b = copy.step(&actions, &curriculum).unwrap();
-        for side in SIDES {
+        for side in ArmSide::BOTH {
             let (x, y) = (a.arm(side), b.arm(side));
             assert_eq!(copy.joints(side), original.joints(side), "cycle {cycle}");
             assert_eq!(x.events, y.events, "{side:?} events at cycle {cycle}");

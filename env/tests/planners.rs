@@ -366,14 +366,14 @@ fn workspace_linear_interpolates_or_holds_the_arm_angle() {
         for arm_angle in [ArmAnglePath::Interpolated, ArmAnglePath::Held] {
             let mut planner = WorkspaceLinear { arm_angle };
             env.start_round(*task);
-            let start_phi = [ArmSide::Right, ArmSide::Left].map(|s| env.arm_angle_rad(s));
+            let start_phi = ArmSide::BOTH.map(|s| env.arm_angle_rad(s));
             let mut free = [true; 2];
             loop {
                 let Command::Actions(actions) = planner.command(&env) else {
                     unreachable!("workspace-linear commands tool actions")
                 };
                 let r = env.step(&actions, &curriculum()).unwrap();
-                for (k, side) in [ArmSide::Right, ArmSide::Left].into_iter().enumerate() {
+                for (k, side) in ArmSide::BOTH.into_iter().enumerate() {
                     free[k] &= !r.arm(side).events.any();
                     if !r.arm(side).terminated || !free[k] {
                         continue;

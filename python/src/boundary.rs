@@ -10,9 +10,6 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-/// Arm order of every array: index 0 = right, 1 = left.
-pub const SIDES: [ArmSide; 2] = [ArmSide::Right, ArmSide::Left];
-
 pub fn env_error(e: EnvError) -> PyErr {
     match e {
         EnvError::NonFiniteAction { .. } | EnvError::NonFiniteActionInEnv { .. } => {
@@ -68,12 +65,12 @@ pub fn events_row(a: &ArmStep) -> [bool; 4] {
     [e.self_collision, e.joint_limit, e.reach, e.singularity]
 }
 
-/// One value per arm, in [`SIDES`] order.
+/// One value per arm, in [`ArmSide::BOTH`] order.
 pub fn per_arm<T>(r: &StepResult, f: impl Fn(&ArmStep) -> T) -> Array1<T> {
     Array1::from_iter((0..2).map(|i| f(arm(r, i))))
 }
 
 /// Arm `i` (0 = right, 1 = left) of a step.
 pub fn arm(r: &StepResult, i: usize) -> &ArmStep {
-    r.arm(SIDES[i])
+    r.arm(ArmSide::BOTH[i])
 }

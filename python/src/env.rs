@@ -3,11 +3,11 @@
 
 use std::sync::Arc;
 
-use dual_arm_env::DualArmRobot;
 use dual_arm_env::config::EnvConfig;
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::DualArmEnv;
 use dual_arm_env::vec_env;
+use dual_arm_env::{ArmSide, DualArmRobot};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
@@ -15,7 +15,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::boundary::{
-    SIDES, actions_of, arm, curriculum_dict, env_error, events_row, per_arm, spec_dict,
+    actions_of, arm, curriculum_dict, env_error, events_row, per_arm, spec_dict,
 };
 use crate::config::load;
 use crate::render;
@@ -83,7 +83,7 @@ impl Env {
     fn observations<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
         let d = self.env.spec().dim();
         let mut out = Array2::<f32>::zeros((2, d));
-        for (i, side) in SIDES.into_iter().enumerate() {
+        for (i, side) in ArmSide::BOTH.into_iter().enumerate() {
             out.row_mut(i)
                 .as_slice_mut()
                 .expect("row-major")
@@ -157,7 +157,7 @@ impl Env {
     /// Both arms' errors to their targets: (pos_error_m, quat_error) per arm, shape (2, 2).
     fn errors<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         Array2::from_shape_fn((2, 2), |(i, k)| {
-            let side = SIDES[i];
+            let side = ArmSide::BOTH[i];
             if k == 0 {
                 self.env.pos_error_m(side)
             } else {

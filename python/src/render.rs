@@ -19,7 +19,7 @@ const VIEWS: [([usize; 2], usize); 2] = [([1, 0], 2), ([1, 2], 0)];
 pub fn render(env: &DualArmEnv, height: usize) -> Array3<u8> {
     let robot = env.robot();
     let mut capsules: Vec<(Capsule, [u8; 3])> = vec![(robot.body, BODY)];
-    for (i, side) in [ArmSide::Right, ArmSide::Left].into_iter().enumerate() {
+    for (i, side) in ArmSide::BOTH.into_iter().enumerate() {
         let fk = env.arm_fk(side);
         for c in [fk.shoulder_link, fk.upper_arm, fk.forearm, fk.end_link] {
             capsules.push((c, ARM[i]));
@@ -29,7 +29,7 @@ pub fn render(env: &DualArmEnv, height: usize) -> Array3<u8> {
     // link can be from it (shoulder offset + every link's length and radius).
     let centre = nalgebra::center(&robot.body.a, &robot.body.b);
     let mut half = 0.0f64;
-    for side in [ArmSide::Right, ArmSide::Left] {
+    for side in ArmSide::BOTH {
         let fk = env.arm_fk(side);
         let links = [fk.shoulder_link, fk.upper_arm, fk.forearm, fk.end_link];
         let reach: f64 = links.iter().map(|c| c.segment_length_m()).sum::<f64>()
@@ -64,7 +64,7 @@ pub fn render(env: &DualArmEnv, height: usize) -> Array3<u8> {
             let b = to_px(&c.b);
             fill_capsule(&mut image, x0, height, a, b, c.radius_m * scale, colour);
         }
-        for side in [ArmSide::Right, ArmSide::Left] {
+        for side in ArmSide::BOTH {
             let t = env.target_tool(side).translation.vector;
             let p = to_px(&nalgebra::Point3::from(t));
             fill_cross(&mut image, x0, height, p, (0.02 * scale).max(3.0), TARGET);

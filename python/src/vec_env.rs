@@ -2,17 +2,17 @@
 
 use std::sync::Arc;
 
-use dual_arm_env::DualArmRobot;
 use dual_arm_env::config::EnvConfig;
 use dual_arm_env::env::StepResult;
 use dual_arm_env::vec_env::VecEnv as RustVecEnv;
+use dual_arm_env::{ArmSide, DualArmRobot};
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::{IntoPyArray, PyArray3, PyReadonlyArray3};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-use crate::boundary::{SIDES, arm, curriculum_dict, env_error, events_row, spec_dict};
+use crate::boundary::{arm, curriculum_dict, env_error, events_row, spec_dict};
 use crate::config::load;
 
 /// `num_envs` environments sharing one curriculum, stepped as one (the Rust `VecEnv`): ended
@@ -67,7 +67,7 @@ impl VecEnv {
         let d = self.obs_dim();
         let mut out = Array3::<f32>::zeros((self.inner.len(), 2, d));
         for (e, env) in self.inner.envs().iter().enumerate() {
-            for (i, side) in SIDES.into_iter().enumerate() {
+            for (i, side) in ArmSide::BOTH.into_iter().enumerate() {
                 for (k, v) in env.observation(side).iter().enumerate() {
                     out[(e, i, k)] = *v;
                 }

@@ -140,8 +140,6 @@ pub struct Planner {
     last_held: [bool; 2],
 }
 
-const SIDES: [ArmSide; 2] = [ArmSide::Right, ArmSide::Left];
-
 fn check_file_hash(
     path: &Path,
     bytes: &[u8],
@@ -423,7 +421,7 @@ impl Planner {
             target_joints_phi0: [0.0; 7],
         }; 2];
         let mut caches = self.targets;
-        for (i, side) in SIDES.into_iter().enumerate() {
+        for (i, side) in ArmSide::BOTH.into_iter().enumerate() {
             let given = *targets[i];
             let cache = match caches[i] {
                 Some(c) if c.given == given => c,
@@ -456,7 +454,7 @@ impl Planner {
             .set_measured_state(&measured, self.started, &self.tolerances)?;
         let mut actions = [[0.0f32; 8]; 2];
         let dim = self.env.spec().dim();
-        for (i, side) in SIDES.into_iter().enumerate() {
+        for (i, side) in ArmSide::BOTH.into_iter().enumerate() {
             self.observations[i][..dim].copy_from_slice(self.env.observation(side));
             if !held[i] {
                 self.policies[i].mean_action_into(&self.observations[i][..dim], &mut actions[i]);

@@ -44,7 +44,7 @@ impl Planner for HeldEscape {
     fn command(&mut self, env: &DualArmEnv) -> Command {
         let mut command = self.inner.command(env);
         if let Command::Actions(actions) = &mut command {
-            for (i, side) in [ArmSide::Right, ArmSide::Left].into_iter().enumerate() {
+            for (i, side) in ArmSide::BOTH.into_iter().enumerate() {
                 if env.held(side) {
                     random_action_with_probability(
                         self.probability,

@@ -78,7 +78,7 @@ impl Planner for SacPlanner {
 
     fn command(&mut self, env: &DualArmEnv) -> Command {
         let mut actions = [[0.0f32; 8]; 2];
-        for (i, side) in [ArmSide::Right, ArmSide::Left].into_iter().enumerate() {
+        for (i, side) in ArmSide::BOTH.into_iter().enumerate() {
             // A reached arm is held by the environment: no inference for it.
             if !env.reached(side) {
                 self.policies[i].mean_action_into(env.observation(side), 1, &mut self.action);

@@ -275,7 +275,7 @@ pub fn train(
         }
         // Observations before the step (the next round's, after a reset).
         for (i, env) in venv.envs().iter().enumerate() {
-            for (a, side) in [ArmSide::Right, ArmSide::Left].into_iter().enumerate() {
+            for (a, side) in ArmSide::BOTH.into_iter().enumerate() {
                 buf.obs[a][i * dim..(i + 1) * dim].copy_from_slice(env.observation(side));
             }
         }
@@ -305,7 +305,7 @@ pub fn train(
             }
         }
         let curriculum = *venv.curriculum();
-        let relabelling = [ArmSide::Right, ArmSide::Left].map(|side| Relabelling {
+        let relabelling = ArmSide::BOTH.map(|side| Relabelling {
             relabels: t.hindsight_relabels,
             arm: robot.arm(side),
             spec: &spec,

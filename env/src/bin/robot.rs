@@ -201,7 +201,7 @@ fn check(robot: &DualArmRobot, overlap_samples: usize, voxel_m: f64) -> Result<(
         "  body capsule r = {:.3} m, ({:.3}, {:.3}, {:.3}) – ({:.3}, {:.3}, {:.3})",
         b.radius_m, b.a.x, b.a.y, b.a.z, b.b.x, b.b.y, b.b.z
     );
-    for side in [ArmSide::Right, ArmSide::Left] {
+    for side in ArmSide::BOTH {
         let arm = robot.arm(side);
         let s = arm.shoulder_point();
         println!("{side} arm (tool frame `{}`)", arm.tool_frame());

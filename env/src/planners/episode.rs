@@ -109,7 +109,7 @@ pub fn run_episode(
     let mut path_length_m = [0.0; 2];
     let mut command_time_s = 0.0;
     loop {
-        let before = [ArmSide::Right, ArmSide::Left].map(|s| env.arm_fk(s).tool.translation.vector);
+        let before = ArmSide::BOTH.map(|s| env.arm_fk(s).tool.translation.vector);
         let started = Instant::now();
         let command = if planned { planner.command(env) } else { hold };
         command_time_s += started.elapsed().as_secs_f64();
@@ -117,7 +117,7 @@ pub fn run_episode(
             Command::Actions(actions) => env.step(&actions, curriculum)?,
             Command::Joints(joints) => env.step_joints(&joints, curriculum)?,
         };
-        for (i, side) in [ArmSide::Right, ArmSide::Left].into_iter().enumerate() {
+        for (i, side) in ArmSide::BOTH.into_iter().enumerate() {
             let arm = result.arm(side);
             events.merge(&arm.events);
             path_length_m[i] += (env.arm_fk(side).tool.translation.vector - before[i]).norm();

@@ -17,6 +17,9 @@ pub enum ArmSide {
 }
 
 impl ArmSide {
+    /// Both arms, right first: the order of every per-arm array.
+    pub const BOTH: [ArmSide; 2] = [ArmSide::Right, ArmSide::Left];
+
     /// The other arm.
     pub fn other(self) -> Self {
         match self {

@@ -112,7 +112,7 @@ impl RoleMap {
             message,
         };
         let mut seen = HashSet::new();
-        for side in [ArmSide::Right, ArmSide::Left] {
+        for side in ArmSide::BOTH {
             let arm = self.arm(side);
             if arm.joints.len() != 7 {
                 return Err(field(
