@@ -588,6 +588,83 @@ fn arm_angle_search_keeps_the_commanded_tool_pose_inside_joint_limits_and_joint_
 }
 
 #[test]
+fn arm_angle_search_collision_swivels_the_elbow_clear_of_a_collision() {
+    let robot = robot();
+    let lab = |arm_angle| EnvConfig {
+        joint_limit: JointLimitResponse::Clamp,
+        self_collision: SelfCollisionResponse::Slide,
+        arm_angle,
+        scenario: Scenario::CollisionProne,
+        max_joint_speed_rad_s: 41.25,
+        joint_speed_weights: [1.0, 3.0, 1.0, 3.0, 1.0, 3.0, 1.0],
+        ..EnvConfig::default()
+    };
+    let config = lab(ArmAngleResolution::SearchCollision);
+    let mut env = DualArmEnv::new(Arc::clone(&robot), &config, 5, 1.0).unwrap();
+    // The same cycles with `search`, each started from the searching env's state.
+    let plain = lab(ArmAngleResolution::Search);
+    let mut fixed = DualArmEnv::new(Arc::clone(&robot), &plain, 5, 1.0).unwrap();
+    let c = final_curriculum();
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let (mut collisions, mut resolved) = (0, 0);
+    for _ in 0..20_000 {
+        if env.round_over() {
+            env.reset(1.0).unwrap();
+        }
+        fixed.restore(&env.snapshot());
+        let sides = ArmSide::BOTH;
+        let before = sides.map(|s| (env.tool_pose(s), env.arm_angle_rad(s)));
+        let mut actions = [[0.0f32; 8]; 2];
+        for v in actions.iter_mut().flatten() {
+            *v = rng.random_range(-1.0..=1.0);
+        }
+        let r = env.step(&actions, &c).unwrap();
+        let rf = fixed.step(&actions, &c).unwrap();
+        let hit = sides.map(|s| rf.arm(s).events.self_collision);
+        if !hit[0] && !hit[1] {
+            // No collision to avoid: the same cycle.
+            for side in sides {
+                assert_eq!(env.joints(side), fixed.joints(side));
+                assert_eq!(r.arm(side).events, rf.arm(side).events);
+            }
+            continue;
+        }
+        for (i, side) in sides.into_iter().enumerate() {
+            let (e, ef) = (r.arm(side).events, rf.arm(side).events);
+            // Never a collision that `search` did not have.
+            assert!(!e.self_collision || ef.self_collision, "{e:?} {ef:?}");
+            if !ef.self_collision {
+                continue;
+            }
+            collisions += 1;
+            if e.self_collision {
+                continue;
+            }
+            resolved += 1;
+            // Resolved: clear of every pair (C_indx ≤ 1), inside the limits, within the joint
+            // step, the tool where the action put it, only φ moved (≤ 0.3 rad).
+            let step = r.arm(side);
+            assert!(step.collision_indices.iter().all(|&ci| ci <= 1.0));
+            assert!(robot.arm(side).within_limits(env.joints(side)));
+            assert!(!e.any(), "{e:?}");
+            let (tool, phi) = before[i];
+            let a = actions[i].map(f64::from);
+            let commanded_phi = phi + a[7] * PI * config.action_arm_angle_scale;
+            let dphi = (env.arm_angle_rad(side) - commanded_phi + PI).rem_euclid(TAU) - PI;
+            assert!(dphi.abs() <= 0.3 + 1e-9 && dphi.abs() > 1e-3, "Δφ {dphi}");
+            let tool_after = env.tool_pose(side);
+            for k in 0..3 {
+                let expected = tool.position_m[k] + a[k] * config.action_pos_scale_m;
+                assert!((tool_after.position_m[k] - expected).abs() < 1e-9);
+            }
+        }
+    }
+    // Measured: 57 of 285 self-collision cycles of random actions resolved.
+    assert!(collisions >= 100, "{collisions} self-collision cycles");
+    assert!(resolved * 6 >= collisions, "{resolved} of {collisions}");
+}
+
+#[test]
 fn with_clamping_a_joint_past_its_limit_stops_at_the_limit_and_the_arm_moves_on() {
     let robot = iiwa_robot();
     let arm = &robot.right;
