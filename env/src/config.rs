@@ -57,12 +57,6 @@ pub enum ArmAngleResolution {
     /// another φ, no event. Where none does, the nearest inside the limits (shortened: a
     /// singularity event), else the solution at the commanded φ (`env.joint_limit` applies).
     Search,
-    /// As `search`, and where the proposed joints bring one of the arm's links closer than its
-    /// Table 4 limit, the IK solution at the arm angle nearest the commanded one (±0.3 rad) that
-    /// respects the limits, the joint step and every pair against the other arm's proposed joints
-    /// is taken (the elbow swivels away; the tool as commanded, no event); where none does,
-    /// `env.self_collision` applies.
-    SearchCollision,
 }
 
 /// How far `arm_angle = "search"` looks from the commanded arm angle (rad), and its step.

@@ -322,17 +322,6 @@ struct Proposal {
     joints: [f64; 7],
     moves: bool,
     events: Events,
-    /// The commanded tool pose and arm angle, for a proposal from a tool action.
-    tool: Option<(Isometry3<f64>, f64)>,
-}
-
-/// The arm angles the search tries around `arm_angle_rad`, nearest first (+ before −), up to
-/// ±[`ARM_ANGLE_SEARCH_RAD`].
-fn arm_angles_near(arm_angle_rad: f64) -> impl Iterator<Item = f64> {
-    let steps = (ARM_ANGLE_SEARCH_RAD / ARM_ANGLE_SEARCH_STEP_RAD).round() as i32;
-    (1..=steps)
-        .flat_map(|k| [k, -k])
-        .map(move |k| wrap_angle(arm_angle_rad + f64::from(k) * ARM_ANGLE_SEARCH_STEP_RAD))
 }
 
 /// Sets each joint outside its limits to the limit (continuous joints have none).
@@ -615,60 +604,12 @@ impl DualArmEnv {
                     reach: true,
                     ..Events::default()
                 },
-                tool: None,
             };
         };
-        if c.arm_angle != ArmAngleResolution::Commanded {
+        if c.arm_angle == ArmAngleResolution::Search {
             solution = self.resolve_with_arm_angle(side, &desired, arm_angle, solution);
         }
-        Proposal {
-            tool: Some((desired, arm_angle)),
-            ..self.check_joints(side, solution)
-        }
-    }
-
-    /// One arm's 15 pair distances (m) at `joints`, the other arm at `other_joints`.
-    fn pair_distances_m(
-        &self,
-        side: ArmSide,
-        joints: &[f64; 7],
-        other_joints: &[f64; 7],
-    ) -> [f64; 15] {
-        let fk = self.arm_model(side).fk(joints);
-        let other = self.arm_model(side.other()).fk(other_joints);
-        match side {
-            ArmSide::Right => self.distances(&fk, &other).for_right(),
-            ArmSide::Left => self.distances(&other, &fk).for_left(),
-        }
-    }
-
-    /// Whether none of the arm's 15 pairs is closer than its Table 4 limit.
-    fn clear_of_pairs(&self, side: ArmSide, joints: &[f64; 7], other_joints: &[f64; 7]) -> bool {
-        self.pair_distances_m(side, joints, other_joints)
-            .iter()
-            .zip(&self.limits_m)
-            .all(|(d, lim)| d >= lim)
-    }
-
-    /// `arm_angle = "search-collision"`: the IK solution for `tool` at the arm angle nearest
-    /// `arm_angle_rad` ([`arm_angles_near`]) that respects the joint limits and the joint step
-    /// and clears every pair against `other_joints`.
-    fn clear_with_arm_angle(
-        &self,
-        side: ArmSide,
-        tool: &Isometry3<f64>,
-        arm_angle_rad: f64,
-        other_joints: &[f64; 7],
-    ) -> Option<[f64; 7]> {
-        let arm = self.arm_model(side);
-        let current = &self.arms[index(side)].joints;
-        arm_angles_near(arm_angle_rad).find_map(|phi| {
-            let s = arm.ik(tool, phi, current).ok()?;
-            (arm.within_limits(&s)
-                && self.joint_step_ratio(current, &s) <= 1.0
-                && self.clear_of_pairs(side, &s, other_joints))
-            .then_some(s)
-        })
+        self.check_joints(side, solution)
     }
 
     /// `arm_angle = "search"`: where `solution` leaves the joint limits or the joint-step
@@ -688,8 +629,10 @@ impl DualArmEnv {
         if fits(&solution) {
             return solution;
         }
+        let steps = (ARM_ANGLE_SEARCH_RAD / ARM_ANGLE_SEARCH_STEP_RAD).round() as i32;
         let mut within_limits = None;
-        for phi in arm_angles_near(arm_angle_rad) {
+        for k in (1..=steps).flat_map(|k| [k, -k]) {
+            let phi = wrap_angle(arm_angle_rad + f64::from(k) * ARM_ANGLE_SEARCH_STEP_RAD);
             let Ok(s) = arm.ik(tool, phi, current) else {
                 continue;
             };
@@ -716,7 +659,6 @@ impl DualArmEnv {
             joints: state.joints,
             moves: false,
             events,
-            tool: None,
         };
         let c = &self.config;
         let solved = arm.fk(&solution);
@@ -740,7 +682,6 @@ impl DualArmEnv {
             joints,
             moves: true,
             events,
-            tool: None,
         }
     }
 
@@ -757,8 +698,18 @@ impl DualArmEnv {
         const H_RAD: f64 = 1e-6;
         let i = index(side);
         let arm = self.arm_model(side);
-        let other = self.arms[1 - i].joints;
-        let pair_distances = |q: &[f64; 7]| self.pair_distances_m(side, q, &other);
+        let other_fk = self.arms[1 - i].fk;
+        let pair_distances = |q: &[f64; 7]| {
+            let fk = arm.fk(q);
+            let d = match side {
+                ArmSide::Right => self.distances(&fk, &other_fk),
+                ArmSide::Left => self.distances(&other_fk, &fk),
+            };
+            match side {
+                ArmSide::Right => d.for_right(),
+                ArmSide::Left => d.for_left(),
+            }
+        };
         let current = self.arms[i].joints;
         let d0 = pair_distances(&current);
         let d_proposed = pair_distances(proposed);
@@ -789,7 +740,10 @@ impl DualArmEnv {
         let mut joints: [f64; 7] = std::array::from_fn(|k| current[k] + step[k]);
         clamp_to_limits(arm, &mut joints);
         self.shorten_to_joint_step(&current, &mut joints);
-        let clear = self.clear_of_pairs(side, &joints, &other);
+        let clear = pair_distances(&joints)
+            .iter()
+            .zip(&self.limits_m)
+            .all(|(d, lim)| d >= lim);
         let moves = joints.iter().zip(&current).any(|(a, b)| a != b);
         (clear && moves).then_some(joints)
     }
@@ -876,31 +830,12 @@ impl DualArmEnv {
             joints: self.arms[0].joints,
             moves: false,
             events: Events::default(),
-            tool: None,
         }; 2];
         proposals[1].joints = self.arms[1].joints;
         for side in ArmSide::BOTH {
             let i = index(side);
             if active[i] {
                 proposals[i] = propose(self, side);
-            }
-        }
-
-        // `search-collision`: a tool action that collides first tries other arm angles (the
-        // tool as commanded); what still collides goes to the hold / slide below.
-        if self.config.arm_angle == ArmAngleResolution::SearchCollision {
-            for side in ArmSide::BOTH {
-                let i = index(side);
-                let other = proposals[1 - i].joints;
-                let Some((tool, phi)) = proposals[i].tool else {
-                    continue;
-                };
-                if proposals[i].moves
-                    && !self.clear_of_pairs(side, &proposals[i].joints, &other)
-                    && let Some(joints) = self.clear_with_arm_angle(side, &tool, phi, &other)
-                {
-                    proposals[i].joints = joints;
-                }
             }
         }
 
@@ -931,13 +866,11 @@ impl DualArmEnv {
                         joints,
                         moves: true,
                         events,
-                        tool: None,
                     },
                     None => Proposal {
                         joints: self.arms[i].joints,
                         moves: false,
                         events,
-                        tool: None,
                     },
                 };
             }
