@@ -340,11 +340,12 @@ fn planner_held_escape_replays_the_evaluations_held_escape_run() {
     let sac =
         SacPlanner::load(&resolve_checkpoint(&shipped_checkpoint()).unwrap(), &config).unwrap();
     let spec = TaskListSpec {
-        // With the sliding safety layer holds are rare; the collision-prone zone has a few.
+        // With the sliding safety layer holds are rare; the collision-prone zone has a few
+        // (the shipped policy: 4 tasks with a hold in the first 200).
         scenario: Scenario::CollisionProne,
-        tasks: 200,
+        tasks: 600,
         seed: 0,
-        trajectory_tasks: 200,
+        trajectory_tasks: 600,
         held_escape: 1.0,
     };
     let mut env = config.env.clone();
@@ -354,7 +355,7 @@ fn planner_held_escape_replays_the_evaluations_held_escape_run() {
     for (i, record) in results.records[0].1.iter().enumerate() {
         let trajectory = record.trajectory.as_ref().unwrap();
         let still = trajectory.windows(2).filter(|w| w[0] != w[1]).count() < trajectory.len() - 1;
-        if !still || replayed == 4 {
+        if !still || replayed == 8 {
             continue;
         }
         replayed += 1;
