@@ -211,6 +211,7 @@ fn planner_step_gives_the_joint_targets_of_the_training_policy_and_environment()
         scenario: config.env.scenario,
         limits_m: config.env.collision_limits.as_array(),
         collision_prone_half_width_m: config.env.collision_prone_half_width_m,
+        joint_ranges_rad: None,
     };
     let mut rng = ChaCha8Rng::seed_from_u64(21);
     let mut env = DualArmEnv::new(Arc::clone(&robot), &config.env, 0, 1.0).unwrap();

@@ -3,6 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::robot::DualArmRobot;
+
 /// How the joints follow the IK solution each cycle.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -334,6 +336,10 @@ pub struct EnvConfig {
     pub max_steps: usize,
     /// Half width of the collision-prone zone |y| ≤ w (default: 0.20 m).
     pub collision_prone_half_width_m: f64,
+    /// Per-joint [min, max] (degrees) from which eq. 25 draws start and target joints, for
+    /// both arms, in place of the joint limits (default: none, the limits). The authors' code
+    /// draws from narrower training ranges than its limits, with joint 3 fixed at 0.
+    pub task_joint_ranges_deg: Option<[[f64; 2]; 7]>,
     /// Task sampler (default: random).
     pub scenario: Scenario,
     /// Kinematic or dynamic joints (default: kinematic).
@@ -369,6 +375,7 @@ impl Default for EnvConfig {
             self_collision: SelfCollisionResponse::Hold,
             max_steps: 1000,
             collision_prone_half_width_m: 0.20,
+            task_joint_ranges_deg: None,
             scenario: Scenario::Random,
             mode: SimMode::Kinematic,
             num_envs: 4,
@@ -416,6 +423,39 @@ fn positive(key: &str, v: f64) -> Result<(), ConfigValueError> {
 }
 
 impl EnvConfig {
+    /// `task_joint_ranges_deg` in radians.
+    pub fn task_joint_ranges_rad(&self) -> Option<[[f64; 2]; 7]> {
+        self.task_joint_ranges_deg
+            .map(|r| r.map(|[lo, hi]| [lo.to_radians(), hi.to_radians()]))
+    }
+
+    /// The checks that need the robot: `task_joint_ranges_deg` inside each arm's joint limits
+    /// (continuous joints: within ±180°).
+    pub fn validate_for_robot(&self, robot: &DualArmRobot) -> Result<(), ConfigValueError> {
+        let Some(ranges) = self.task_joint_ranges_rad() else {
+            return Ok(());
+        };
+        for arm in [&robot.right, &robot.left] {
+            let lim = arm.limits();
+            let inside = (0..7).all(|i| {
+                let (lower, upper) = if lim.continuous[i] {
+                    (-std::f64::consts::PI, std::f64::consts::PI)
+                } else {
+                    (lim.lower_rad[i], lim.upper_rad[i])
+                };
+                // 1e-9 rad: degrees written with the limits' own rounding.
+                ranges[i][0] >= lower - 1e-9 && ranges[i][1] <= upper + 1e-9
+            });
+            check(
+                inside,
+                "task_joint_ranges_deg",
+                format!("{:?}", self.task_joint_ranges_deg.unwrap_or_default()),
+                "every [min, max] must lie inside the robot's joint limits (±180° for continuous joints)",
+            )?;
+        }
+        Ok(())
+    }
+
     /// Checks every range; the error names the key and value.
     pub fn validate(&self) -> Result<(), ConfigValueError> {
         positive("cycle_s", self.cycle_s)?;
@@ -442,6 +482,16 @@ impl EnvConfig {
             self.collision_prone_half_width_m,
         )?;
         check(self.num_envs >= 1, "num_envs", self.num_envs, "must be ≥ 1")?;
+        if let Some(ranges) = &self.task_joint_ranges_deg {
+            check(
+                ranges
+                    .iter()
+                    .all(|[lo, hi]| lo.is_finite() && hi.is_finite() && lo <= hi),
+                "task_joint_ranges_deg",
+                format!("{ranges:?}"),
+                "every [min, max] must be finite with min ≤ max",
+            )?;
+        }
         check(
             self.reward.event_penalty.is_finite(),
             "reward.event_penalty",

@@ -128,6 +128,8 @@ pub fn check_robot_and_env(
         path: path.to_path_buf(),
         source: Box::new(source),
     })?;
+    env.validate_for_robot(&loaded)
+        .map_err(|e| ConfigFileError::invalid(path, e))?;
     Ok((robot, loaded))
 }
 
@@ -174,6 +176,19 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("robot.role_map"), "{e}");
+        // Eq. 25's ranges (default.toml's joint 4: 32…175°): min > max is caught before the
+        // robot loads, a range outside the joint limits (joint 4: 5…175°) once it has.
+        assert!(text.contains("task_joint_ranges_deg") && text.contains("[32, 175]"));
+        for bad in [
+            text.replace("[32, 175]", "[175, 32]"),
+            text.replace("[32, 175]", "[0, 175]"),
+        ] {
+            let e = ConfigFile::from_toml_str(&bad, &path)
+                .unwrap_err()
+                .to_string();
+            assert!(e.starts_with(&format!("config {}:", path.display())), "{e}");
+            assert!(e.contains("env.task_joint_ranges_deg"), "{e}");
+        }
         let missing = ConfigFile::load(&configs().join("missing.toml"));
         assert!(matches!(missing, Err(ConfigFileError::Io { .. })));
     }

@@ -371,6 +371,7 @@ impl DualArmEnv {
             scenario: config.scenario,
             limits_m,
             collision_prone_half_width_m: config.collision_prone_half_width_m,
+            joint_ranges_rad: config.task_joint_ranges_rad(),
         };
         let world = match config.mode {
             SimMode::Kinematic => None,

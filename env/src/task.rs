@@ -67,6 +67,14 @@ pub fn sample_joints(arm: &ArmModel, range: f64, rng: &mut impl Rng) -> [f64; 7]
     })
 }
 
+/// Eq. 25 with g_i and μ_i from `ranges_rad` ([min, max] per joint) instead of the limits.
+pub fn sample_joints_in(ranges_rad: &[[f64; 2]; 7], range: f64, rng: &mut impl Rng) -> [f64; 7] {
+    std::array::from_fn(|i| {
+        let [lo, hi] = ranges_rad[i];
+        rng.random_range(-0.5..=0.5) * range * (hi - lo) + 0.5 * (hi + lo)
+    })
+}
+
 /// The capsules C_indx needs from a forward-kinematics result.
 pub fn arm_capsules(fk: &ArmFk) -> ArmCapsules {
     ArmCapsules {
@@ -95,6 +103,8 @@ pub struct TaskSampler {
     pub limits_m: [f64; 15],
     /// Half width of the collision-prone zone (m).
     pub collision_prone_half_width_m: f64,
+    /// Eq. 25's per-joint [min, max] (rad) where not the joint limits (`env.task_joint_ranges_deg`).
+    pub joint_ranges_rad: Option<[[f64; 2]; 7]>,
 }
 
 impl TaskSampler {
@@ -105,7 +115,10 @@ impl TaskSampler {
         range: f64,
         rng: &mut impl Rng,
     ) -> Option<[f64; 7]> {
-        let q = sample_joints(arm, range, rng);
+        let q = match &self.joint_ranges_rad {
+            Some(ranges) => sample_joints_in(ranges, range, rng),
+            None => sample_joints(arm, range, rng),
+        };
         match self.scenario {
             Scenario::Random => Some(q),
             Scenario::CollisionProne => {

@@ -19,7 +19,7 @@ use dual_arm_env::env::{DualArmEnv, StepResult};
 use dual_arm_env::observation::ObservationSpec;
 use dual_arm_env::reward::quat_distance;
 use dual_arm_env::task::{
-    ArmTask, Task, TaskSampler, arm_capsules, fixed_tool_rotation, sample_joints,
+    ArmTask, Task, TaskSampler, arm_capsules, fixed_tool_rotation, sample_joints, sample_joints_in,
 };
 use dual_arm_env::vec_env::VecEnv;
 use dual_arm_env::world::RobotWorld;
@@ -954,6 +954,77 @@ fn rapier_checked_pair_is_free(
 }
 
 #[test]
+fn task_joint_ranges_bound_the_drawn_joints_and_default_to_the_limits() {
+    let robot = robot();
+    let config = EnvConfig::default();
+    let deg = [
+        [-135.0, 135.0],
+        [-30.0, 150.0],
+        [0.0, 0.0],
+        [32.0, 175.0],
+        [-180.0, 180.0],
+        [-130.0, 130.0],
+        [-180.0, 180.0],
+    ];
+    let ranges: [[f64; 2]; 7] = deg.map(|[lo, hi]: [f64; 2]| [lo.to_radians(), hi.to_radians()]);
+    let sampler = TaskSampler {
+        scenario: Scenario::Random,
+        limits_m: config.collision_limits.as_array(),
+        collision_prone_half_width_m: 0.20,
+        joint_ranges_rad: Some(ranges),
+    };
+    // Eq. 25 at S = 0.9: every drawn joint inside the central 90 % of its range, and the draws
+    // spread over nearly all of it (joint 3 exactly at its single value).
+    let s = 0.9;
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let (mut lo, mut hi) = ([f64::INFINITY; 7], [f64::NEG_INFINITY; 7]);
+    for _ in 0..2_000 {
+        let t = sampler.sample(&robot, s, &mut rng).unwrap();
+        for q in [
+            t.right.start_joints,
+            t.right.target_joints,
+            t.left.start_joints,
+            t.left.target_joints,
+        ] {
+            for i in 0..7 {
+                lo[i] = lo[i].min(q[i]);
+                hi[i] = hi[i].max(q[i]);
+            }
+        }
+    }
+    for i in 0..7 {
+        let [a, b] = ranges[i];
+        let (mid, half) = (0.5 * (a + b), 0.5 * s * (b - a));
+        assert!(
+            lo[i] >= mid - half - 1e-12 && hi[i] <= mid + half + 1e-12,
+            "joint {}",
+            i + 1
+        );
+        assert!(
+            hi[i] - lo[i] >= 0.95 * 2.0 * half,
+            "joint {}: {} … {}",
+            i + 1,
+            lo[i],
+            hi[i]
+        );
+    }
+    assert_eq!((lo[2], hi[2]), (0.0, 0.0));
+    // Ranges equal to the limits (±180° for the continuous joints) draw what the limits do.
+    for arm in [&robot.right, &robot.left] {
+        let lim = arm.limits();
+        let as_ranges: [[f64; 2]; 7] =
+            std::array::from_fn(|i| [lim.lower_rad[i], lim.upper_rad[i]]);
+        let (mut r1, mut r2) = (ChaCha8Rng::seed_from_u64(9), ChaCha8Rng::seed_from_u64(9));
+        for _ in 0..100 {
+            assert_eq!(
+                sample_joints(arm, 1.0, &mut r1),
+                sample_joints_in(&as_ranges, 1.0, &mut r2)
+            );
+        }
+    }
+}
+
+#[test]
 fn sampled_tasks_never_start_or_end_in_collision_and_respect_their_scenario() {
     let robot = robot();
     let config = EnvConfig::default();
@@ -969,6 +1040,7 @@ fn sampled_tasks_never_start_or_end_in_collision_and_respect_their_scenario() {
             scenario,
             limits_m: limits,
             collision_prone_half_width_m: 0.20,
+            joint_ranges_rad: None,
         };
         let mut rng = ChaCha8Rng::seed_from_u64(77);
         for _ in 0..count {

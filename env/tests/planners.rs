@@ -30,6 +30,7 @@ fn sampler(scenario: Scenario) -> TaskSampler {
         scenario,
         limits_m: c.collision_limits.as_array(),
         collision_prone_half_width_m: c.collision_prone_half_width_m,
+        joint_ranges_rad: None,
     }
 }
 

@@ -17,6 +17,17 @@ use serde_json::{Value, json};
 const SEED: u64 = 11;
 const MAX_STEPS: usize = 300;
 const STEPS: usize = 700;
+/// Eq. 25 over the joint limits (±180° for the continuous joints) instead of default.toml's
+/// calibrated ranges, whose central poses left 700 cycles of these drivers without an event.
+const TASK_JOINT_RANGES_DEG: [[f64; 2]; 7] = [
+    [-180.0, 180.0],
+    [-30.0, 210.0],
+    [-180.0, 180.0],
+    [5.0, 175.0],
+    [-180.0, 180.0],
+    [-130.0, 130.0],
+    [-180.0, 180.0],
+];
 
 /// How one environment of the trajectory acts.
 #[derive(Clone, Copy)]
@@ -63,6 +74,7 @@ fn write_trajectory(name: &str, drivers: &[Driver]) -> Counts {
     let (mut file, robot) = ConfigFile::load(&path).unwrap();
     file.env.num_envs = drivers.len();
     file.env.max_steps = MAX_STEPS;
+    file.env.task_joint_ranges_deg = Some(TASK_JOINT_RANGES_DEG);
     let robot = Arc::new(robot);
     let mut v = VecEnv::new(robot, &file.env, SEED).unwrap();
     let mut planner = WorkspaceLinear::default();
@@ -136,6 +148,7 @@ fn write_trajectory(name: &str, drivers: &[Driver]) -> Counts {
         "seed": SEED,
         "num_envs": drivers.len(),
         "max_steps": MAX_STEPS,
+        "task_joint_ranges_deg": TASK_JOINT_RANGES_DEG,
         "initial_observations": initial,
         "curriculum_rounds_completed": v.curriculum().rounds_completed,
         "steps": steps,

@@ -30,7 +30,13 @@ def same_bits(a, b):
 
 def test_vec_env_replays_the_rust_trajectory_bit_for_bit():
     t = load("python_parity_vec.json")
-    vec = dual_arm_env.VecEnv(t["num_envs"], t["config"], seed=t["seed"], max_steps=t["max_steps"])
+    vec = dual_arm_env.VecEnv(
+        t["num_envs"],
+        t["config"],
+        seed=t["seed"],
+        max_steps=t["max_steps"],
+        task_joint_ranges_deg=t["task_joint_ranges_deg"],
+    )
     assert same_bits(vec.reset(), t["initial_observations"])
     ended = 0
     for k, s in enumerate(t["steps"]):
@@ -53,7 +59,12 @@ def test_parallel_env_replays_a_one_env_rust_trajectory_bit_for_bit():
     # One Rust environment with its own curriculum is what `parallel_env` is, round after round
     # (the Rust VecEnv resets an ended round where the Python user calls `reset()`).
     t = load("python_parity_single.json")
-    env = dual_arm_env.parallel_env(t["config"], seed=t["seed"], max_steps=t["max_steps"])
+    env = dual_arm_env.parallel_env(
+        t["config"],
+        seed=t["seed"],
+        max_steps=t["max_steps"],
+        task_joint_ranges_deg=t["task_joint_ranges_deg"],
+    )
     obs, _ = env.reset()
     assert same_bits([obs["right"], obs["left"]], t["initial_observations"][0])
     rounds = 0

@@ -68,6 +68,7 @@ pub fn evaluate_scenario(
         scenario,
         limits_m: env.collision_limits.as_array(),
         collision_prone_half_width_m: env.collision_prone_half_width_m,
+        joint_ranges_rad: env.task_joint_ranges_rad(),
     };
     let tasks = sample_tasks(robot, &sampler, 1.0, n, seed)?;
     let curriculum = Curriculum::final_values(env.curriculum);
