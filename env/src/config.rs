@@ -430,21 +430,16 @@ impl EnvConfig {
     }
 
     /// The checks that need the robot: `task_joint_ranges_deg` inside each arm's joint limits
-    /// (continuous joints: within ±180°).
+    /// (a continuous joint's range is one turn, ±180°).
     pub fn validate_for_robot(&self, robot: &DualArmRobot) -> Result<(), ConfigValueError> {
         let Some(ranges) = self.task_joint_ranges_rad() else {
             return Ok(());
         };
         for arm in [&robot.right, &robot.left] {
             let lim = arm.limits();
+            // 1e-9 rad: degrees written with the limits' own rounding.
             let inside = (0..7).all(|i| {
-                let (lower, upper) = if lim.continuous[i] {
-                    (-std::f64::consts::PI, std::f64::consts::PI)
-                } else {
-                    (lim.lower_rad[i], lim.upper_rad[i])
-                };
-                // 1e-9 rad: degrees written with the limits' own rounding.
-                ranges[i][0] >= lower - 1e-9 && ranges[i][1] <= upper + 1e-9
+                ranges[i][0] >= lim.lower_rad[i] - 1e-9 && ranges[i][1] <= lim.upper_rad[i] + 1e-9
             });
             check(
                 inside,

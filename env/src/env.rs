@@ -367,12 +367,7 @@ impl DualArmEnv {
         range: f64,
     ) -> Result<Self, EnvError> {
         let limits_m = config.collision_limits.as_array();
-        let sampler = TaskSampler {
-            scenario: config.scenario,
-            limits_m,
-            collision_prone_half_width_m: config.collision_prone_half_width_m,
-            joint_ranges_rad: config.task_joint_ranges_rad(),
-        };
+        let sampler = TaskSampler::new(config, config.scenario);
         let world = match config.mode {
             SimMode::Kinematic => None,
             SimMode::Dynamic => Some(DynamicWorld::new(&robot, &config.dynamics, config.cycle_s)?),

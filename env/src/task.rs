@@ -11,7 +11,7 @@ use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion};
 use rand::Rng;
 
 use crate::collision::{ArmCapsules, CollisionHits, PairDistances};
-use crate::config::Scenario;
+use crate::config::{EnvConfig, Scenario};
 use crate::kinematics::ArmFk;
 use crate::robot::{ArmModel, DualArmRobot};
 
@@ -60,11 +60,8 @@ pub fn fixed_tool_rotation() -> UnitQuaternion<f64> {
 /// Eq. 25: θ_i = ran_i·S·g_i + μ_i with ran_i ∈ [−0.5, 0.5], g_i the range and μ_i the middle.
 pub fn sample_joints(arm: &ArmModel, range: f64, rng: &mut impl Rng) -> [f64; 7] {
     let lim = arm.limits();
-    std::array::from_fn(|i| {
-        let g = (lim.upper_rad[i] - lim.lower_rad[i]).abs();
-        let mu = 0.5 * (lim.upper_rad[i] + lim.lower_rad[i]);
-        rng.random_range(-0.5..=0.5) * range * g + mu
-    })
+    let ranges = std::array::from_fn(|i| [lim.lower_rad[i], lim.upper_rad[i]]);
+    sample_joints_in(&ranges, range, rng)
 }
 
 /// Eq. 25 with g_i and μ_i from `ranges_rad` ([min, max] per joint) instead of the limits.
@@ -108,6 +105,16 @@ pub struct TaskSampler {
 }
 
 impl TaskSampler {
+    /// The sampler `env` describes, for `scenario`.
+    pub fn new(env: &EnvConfig, scenario: Scenario) -> Self {
+        Self {
+            scenario,
+            limits_m: env.collision_limits.as_array(),
+            collision_prone_half_width_m: env.collision_prone_half_width_m,
+            joint_ranges_rad: env.task_joint_ranges_rad(),
+        }
+    }
+
     /// One arm's configuration for this scenario, or `None` if the draw is rejected.
     fn draw_configuration(
         &self,

@@ -64,12 +64,7 @@ pub fn evaluate_scenario(
         trajectory_tasks,
         held_escape,
     } = spec;
-    let sampler = TaskSampler {
-        scenario,
-        limits_m: env.collision_limits.as_array(),
-        collision_prone_half_width_m: env.collision_prone_half_width_m,
-        joint_ranges_rad: env.task_joint_ranges_rad(),
-    };
+    let sampler = TaskSampler::new(env, scenario);
     let tasks = sample_tasks(robot, &sampler, 1.0, n, seed)?;
     let curriculum = Curriculum::final_values(env.curriculum);
     // The env's own first task is never used: `run_episode` starts the given one.
