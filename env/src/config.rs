@@ -54,15 +54,18 @@ pub enum ArmAngleResolution {
     #[default]
     Commanded,
     /// Where the IK solution at the commanded φ leaves a joint's limits or needs more than the
-    /// joint-step limit, the IK is solved again at arm angles up to ±0.3 rad from it, nearest
-    /// first, and the first solution that respects both is taken: the commanded tool pose with
-    /// another φ, no event. Where none does, the nearest inside the limits (shortened: a
+    /// joint-step limit, the IK is solved again at the other arm angles, nearest first (the
+    /// whole turn), and the first solution that respects both is taken: the commanded tool pose
+    /// with another φ, no event. Where none does, the nearest inside the limits (shortened: a
     /// singularity event), else the solution at the commanded φ (`env.joint_limit` applies).
     Search,
 }
 
-/// How far `arm_angle = "search"` looks from the commanded arm angle (rad), and its step.
-pub const ARM_ANGLE_SEARCH_RAD: f64 = 0.3;
+/// How far `arm_angle = "search"` looks from the commanded arm angle (rad), and its step. The
+/// whole turn: against ±0.3 rad it removes 28 % of the shipped policy's joint-limit events
+/// (Table 5: 12.8 → 9.2 % of tasks) and costs up to 628 IK solves (≈ 0.5 ms) on a cycle that no
+/// arm angle resolves (docs/experiments.md, session 13).
+pub const ARM_ANGLE_SEARCH_RAD: f64 = std::f64::consts::PI;
 /// See [`ARM_ANGLE_SEARCH_RAD`].
 pub const ARM_ANGLE_SEARCH_STEP_RAD: f64 = 0.01;
 

@@ -10,9 +10,9 @@ use std::sync::Arc;
 
 use dual_arm_env::collision::{PairDistances, segment_distance_m};
 use dual_arm_env::config::{
-    ArmAngleResolution, EnvConfig, JointLimitResponse, ObservationGroups, POS_VEC_SOFTENING_M,
-    Parallelism, PosVecScale, QUAT_VEC_SOFTENING, QuatVecScale, Scenario, SelfCollisionResponse,
-    SimMode,
+    ARM_ANGLE_SEARCH_RAD, ARM_ANGLE_SEARCH_STEP_RAD, ArmAngleResolution, EnvConfig,
+    JointLimitResponse, ObservationGroups, POS_VEC_SOFTENING_M, Parallelism, PosVecScale,
+    QUAT_VEC_SOFTENING, QuatVecScale, Scenario, SelfCollisionResponse, SimMode,
 };
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::{DualArmEnv, StepResult};
@@ -75,6 +75,12 @@ fn middle(arm: &ArmModel) -> [f64; 7] {
 }
 
 const ZERO: [f32; 8] = [0.0; 8];
+
+/// An angle wrapped into (−π, π], as the environment wraps arm angles.
+fn wrap(a: f64) -> f64 {
+    let w = (a + PI).rem_euclid(TAU) - PI;
+    if w <= -PI { w + TAU } else { w }
+}
 
 /// The tool pose whose wrist point is `wrist` with the tool at rotation `rot`.
 fn tool_for_wrist(arm: &ArmModel, wrist: Point3<f64>, rot: UnitQuaternion<f64>) -> Isometry3<f64> {
@@ -522,6 +528,8 @@ fn arm_angle_search_keeps_the_commanded_tool_pose_inside_joint_limits_and_joint_
     let mut rng = ChaCha8Rng::seed_from_u64(8);
     // Cycles with a joint-limit / singularity event at the commanded φ, and those resolved.
     let (mut limit, mut limit_resolved, mut step, mut step_resolved) = (0, 0, 0, 0);
+    // Joint-limit cycles moved toward another arm angle's solution inside the limits, shortened.
+    let mut shortened = 0;
     for _ in 0..20_000 {
         if env.round_over() {
             env.reset(1.0).unwrap();
@@ -551,40 +559,188 @@ fn arm_angle_search_keeps_the_commanded_tool_pose_inside_joint_limits_and_joint_
             assert!(!e.joint_limit || ef.joint_limit, "{e:?} {ef:?}");
             limit += usize::from(ef.joint_limit);
             step += usize::from(ef.singularity && !ef.joint_limit);
+            let arm = robot.arm(side);
+            let (tool, phi, joints) = before[i];
+            let after = *env.joints(side);
+            let step_ratio = |q: &[f64; 7]| {
+                (0..7)
+                    .map(|k| config.joint_speed_weights[k] * (q[k] - joints[k]).abs())
+                    .fold(0.0, f64::max)
+                    / config.max_joint_step_rad()
+            };
+            let fits = |q: &[f64; 7]| arm.within_limits(q) && step_ratio(q) <= 1.0;
+            let a = actions[i].map(f64::from);
+            let commanded_phi = wrap(phi + a[7] * PI * config.action_arm_angle_scale);
+            let raw = Quaternion::new(
+                tool.quat[0] + a[3] * config.action_quat_scale,
+                tool.quat[1] + a[4] * config.action_quat_scale,
+                tool.quat[2] + a[5] * config.action_quat_scale,
+                tool.quat[3] + a[6] * config.action_quat_scale,
+            );
+            let desired = Isometry3::from_parts(
+                Translation3::new(
+                    tool.position_m[0] + a[0] * config.action_pos_scale_m,
+                    tool.position_m[1] + a[1] * config.action_pos_scale_m,
+                    tool.position_m[2] + a[2] * config.action_pos_scale_m,
+                ),
+                UnitQuaternion::from_quaternion(raw),
+            );
+            // The search grid in its order (+ before −, nearest first), the IK at each.
+            let steps = (ARM_ANGLE_SEARCH_RAD / ARM_ANGLE_SEARCH_STEP_RAD).round() as i32;
+            let grid = (1..=steps).flat_map(|k| [k, -k]).filter_map(|k| {
+                let other = wrap(commanded_phi + f64::from(k) * ARM_ANGLE_SEARCH_STEP_RAD);
+                arm.ik(&desired, other, &joints).ok().map(|q| (k, q))
+            });
+            if ef.joint_limit && !e.joint_limit && e.singularity {
+                // No arm angle fits both: the step toward the nearest solution inside the
+                // limits, shortened to the joint step.
+                let mut nearest = None;
+                for (k, q) in grid {
+                    assert!(!fits(&q), "φ step {k} fits");
+                    if nearest.is_none() && arm.within_limits(&q) {
+                        nearest = Some((k, q));
+                    }
+                }
+                let (_, q) = nearest.expect("a solution inside the limits");
+                let ratio = step_ratio(&q);
+                for j in 0..7 {
+                    let expected = joints[j] + (q[j] - joints[j]) / ratio;
+                    assert!((after[j] - expected).abs() < 1e-9, "joint {j}");
+                }
+                shortened += 1;
+                continue;
+            }
             if e.joint_limit || e.singularity {
                 continue;
             }
             limit_resolved += usize::from(ef.joint_limit);
             step_resolved += usize::from(ef.singularity && !ef.joint_limit);
             // Resolved: inside the limits, within the joint step, the tool where the action put
-            // it, only φ moved (by ≤ 0.3 rad from the commanded one).
-            let arm = robot.arm(side);
-            let (tool, phi, joints) = before[i];
-            let after = *env.joints(side);
-            assert!(arm.within_limits(&after));
-            for k in 0..7 {
-                let w = commanded.joint_speed_weights[k];
-                assert!(w * (after[k] - joints[k]).abs() <= 0.33 + 1e-9, "joint {k}");
-            }
-            let a = actions[i].map(f64::from);
-            let commanded_phi = phi + a[7] * PI * config.action_arm_angle_scale;
-            let dphi = (env.arm_angle_rad(side) - commanded_phi + PI).rem_euclid(TAU) - PI;
-            assert!(dphi.abs() <= 0.3 + 1e-9 && dphi.abs() > 1e-3, "Δφ {dphi}");
+            // it, only φ moved: to the first arm angle of the grid that fits.
+            assert!(fits(&after));
+            let dphi = wrap(env.arm_angle_rad(side) - commanded_phi);
+            let found = (dphi / ARM_ANGLE_SEARCH_STEP_RAD).round() as i32;
+            assert!(
+                (dphi - f64::from(found) * ARM_ANGLE_SEARCH_STEP_RAD).abs() < 1e-6 && found != 0,
+                "Δφ {dphi}"
+            );
+            let first = grid.into_iter().find(|(_, q)| fits(q)).map(|(k, _)| k);
+            assert_eq!(first, Some(found));
             let tool_after = env.tool_pose(side);
             for k in 0..3 {
-                let expected = tool.position_m[k] + a[k] * config.action_pos_scale_m;
-                assert!((tool_after.position_m[k] - expected).abs() < 1e-9);
+                assert!((tool_after.position_m[k] - desired.translation.vector[k]).abs() < 1e-9);
             }
-            let raw: [f64; 4] =
-                std::array::from_fn(|k| tool.quat[k] + a[3 + k] * config.action_quat_scale);
-            let norm = raw.iter().map(|v| v * v).sum::<f64>().sqrt();
-            assert!(quat_distance(&tool_after.quat, &raw.map(|v| v / norm)) < 1e-9);
+            let q = desired.rotation.quaternion();
+            assert!(quat_distance(&tool_after.quat, &[q.w, q.i, q.j, q.k]) < 1e-9);
         }
     }
-    // Measured: 271 of 425 joint-limit and 289 of 752 joint-step cycles of random actions.
+    // Measured: 271 of 425 joint-limit and 289 of 752 joint-step cycles of random actions
+    // resolved, 3 joint-limit cycles shortened toward another arm angle.
     assert!(limit >= 100 && step >= 100, "{limit} / {step} event cycles");
     assert!(limit_resolved * 2 >= limit, "{limit_resolved} of {limit}");
     assert!(step_resolved * 4 >= step, "{step_resolved} of {step}");
+    assert!(
+        shortened >= 1,
+        "{shortened} shortened toward another arm angle"
+    );
+}
+
+/// Joint 6 pushed past its upper limit by a tool rotation (the policy's commonest joint-limit
+/// event): where the arm angles near the commanded one all leave the limits, the search over the
+/// whole turn steps toward the nearest arm angle whose solution stays inside them, often more
+/// than 0.3 rad away, instead of clamping joint 6.
+#[test]
+fn pushing_joint_6_past_its_limit_steps_toward_an_arm_angle_that_keeps_it_inside() {
+    let robot = robot();
+    let arm = &robot.right;
+    let lab_clamp = |arm_angle| EnvConfig {
+        joint_limit: JointLimitResponse::Clamp,
+        arm_angle,
+        max_joint_speed_rad_s: 41.25,
+        joint_speed_weights: [1.0, 3.0, 1.0, 3.0, 1.0, 3.0, 1.0],
+        ..EnvConfig::default()
+    };
+    let config = lab_clamp(ArmAngleResolution::Search);
+    let mut env = DualArmEnv::new(Arc::clone(&robot), &config, 4, 1.0).unwrap();
+    let mut fixed = DualArmEnv::new(
+        Arc::clone(&robot),
+        &lab_clamp(ArmAngleResolution::Commanded),
+        4,
+        1.0,
+    )
+    .unwrap();
+    let quat = |q: &[f64; 7]| {
+        let r = arm.fk(q).tool.rotation;
+        [r.w, r.i, r.j, r.k]
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let (mut pushed, mut avoided, mut far) = (0, 0, 0);
+    for _ in 0..400 {
+        let mut q = sample_joints(arm, 1.0, &mut rng);
+        q[5] = arm.limits().upper_rad[5] - 0.002;
+        let t = task(&robot, q, middle(&robot.left), q, middle(&robot.left));
+        fixed.start_round(t);
+        env.start_round(t);
+        // The tool rotation that turning joint 6 by +0.02 rad makes, as a quaternion action
+        // (on the quaternion as the environment observes it).
+        let mut beyond = q;
+        beyond[5] += 0.02;
+        let (q0, q1) = (env.tool_pose(ArmSide::Right).quat, quat(&beyond));
+        let sign = if q0.iter().zip(&q1).map(|(a, b)| a * b).sum::<f64>() < 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
+        let d: [f64; 4] = std::array::from_fn(|k| sign * q1[k] - q0[k]);
+        let m = d.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
+        let mut a = [0.0f32; 8];
+        for k in 0..4 {
+            a[3 + k] = (d[k] / m) as f32;
+        }
+        let phi = env.arm_angle_rad(ArmSide::Right);
+        let rf = fixed.step(&[a, ZERO], &final_curriculum()).unwrap();
+        let r = env.step(&[a, ZERO], &final_curriculum()).unwrap();
+        if !rf.right.events.joint_limit
+            || rf.right.events.self_collision
+            || r.right.events.self_collision
+        {
+            continue;
+        }
+        pushed += 1;
+        // The nearest arm angle of the grid whose solution is inside the limits.
+        let tool = arm.fk(&q).tool;
+        let raw = Quaternion::new(
+            q0[0] + f64::from(a[3]) * config.action_quat_scale,
+            q0[1] + f64::from(a[4]) * config.action_quat_scale,
+            q0[2] + f64::from(a[5]) * config.action_quat_scale,
+            q0[3] + f64::from(a[6]) * config.action_quat_scale,
+        );
+        let desired = Isometry3::from_parts(tool.translation, UnitQuaternion::from_quaternion(raw));
+        let steps = (ARM_ANGLE_SEARCH_RAD / ARM_ANGLE_SEARCH_STEP_RAD).round() as i32;
+        let nearest = (1..=steps).flat_map(|k| [k, -k]).find(|&k| {
+            arm.ik(
+                &desired,
+                wrap(phi + f64::from(k) * ARM_ANGLE_SEARCH_STEP_RAD),
+                &q,
+            )
+            .is_ok_and(|s| arm.within_limits(&s))
+        });
+        // A joint-limit event exactly where no arm angle keeps the joints inside.
+        assert_eq!(r.right.events.joint_limit, nearest.is_none());
+        let Some(k) = nearest else {
+            continue;
+        };
+        avoided += 1;
+        let after = *env.joints(ArmSide::Right);
+        assert!(arm.within_limits(&after));
+        assert!(after != q, "the arm moves");
+        far += usize::from(f64::from(k.abs()) * ARM_ANGLE_SEARCH_STEP_RAD > 0.3 + 1e-9);
+    }
+    // Measured: 290 pushed, 270 avoided, 8 of them more than 0.3 rad away.
+    assert!(
+        pushed >= 200 && avoided * 2 >= pushed && far >= 4,
+        "{pushed} {avoided} {far}"
+    );
 }
 
 #[test]
