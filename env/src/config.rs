@@ -64,7 +64,8 @@ pub enum ArmAngleResolution {
 /// How far `arm_angle = "search"` looks from the commanded arm angle (rad), and its step. The
 /// whole turn: against ±0.3 rad it removes 28 % of the shipped policy's joint-limit events
 /// (Table 5: 12.8 → 9.2 % of tasks) and costs up to 628 IK solves (≈ 0.5 ms) on a cycle that no
-/// arm angle resolves (docs/experiments.md, session 13).
+/// arm angle resolves, except past joint 4's limits (skipped: no arm angle moves it);
+/// docs/experiments.md, session 13.
 pub const ARM_ANGLE_SEARCH_RAD: f64 = std::f64::consts::PI;
 /// See [`ARM_ANGLE_SEARCH_RAD`].
 pub const ARM_ANGLE_SEARCH_STEP_RAD: f64 = 0.01;

@@ -625,6 +625,15 @@ impl DualArmEnv {
         if fits(&solution) {
             return solution;
         }
+        // Joint 4 (the elbow) depends only on the shoulder–wrist distance, the same at every arm
+        // angle: past its limits no arm angle helps, and the search would cost 628 IK solves.
+        const ELBOW: usize = 3;
+        let limits = arm.limits();
+        if !limits.continuous[ELBOW]
+            && !(limits.lower_rad[ELBOW]..=limits.upper_rad[ELBOW]).contains(&solution[ELBOW])
+        {
+            return solution;
+        }
         let steps = (ARM_ANGLE_SEARCH_RAD / ARM_ANGLE_SEARCH_STEP_RAD).round() as i32;
         let mut within_limits = None;
         for k in (1..=steps).flat_map(|k| [k, -k]) {
