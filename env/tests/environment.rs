@@ -16,6 +16,7 @@ use dual_arm_env::config::{
 };
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::{DualArmEnv, StepResult};
+use dual_arm_env::hindsight::ToolPose;
 use dual_arm_env::observation::ObservationSpec;
 use dual_arm_env::reward::quat_distance;
 use dual_arm_env::task::{
@@ -80,6 +81,36 @@ const ZERO: [f32; 8] = [0.0; 8];
 fn wrap(a: f64) -> f64 {
     let w = (a + PI).rem_euclid(TAU) - PI;
     if w <= -PI { w + TAU } else { w }
+}
+
+/// The tool pose that tool action `a` commands from `tool`, computed as the environment does.
+fn commanded_tool(tool: &ToolPose, a: &[f64; 8], config: &EnvConfig) -> Isometry3<f64> {
+    let raw = Quaternion::new(
+        tool.quat[0] + a[3] * config.action_quat_scale,
+        tool.quat[1] + a[4] * config.action_quat_scale,
+        tool.quat[2] + a[5] * config.action_quat_scale,
+        tool.quat[3] + a[6] * config.action_quat_scale,
+    );
+    Isometry3::from_parts(
+        Translation3::new(
+            tool.position_m[0] + a[0] * config.action_pos_scale_m,
+            tool.position_m[1] + a[1] * config.action_pos_scale_m,
+            tool.position_m[2] + a[2] * config.action_pos_scale_m,
+        ),
+        UnitQuaternion::from_quaternion(raw),
+    )
+}
+
+/// The arm angles `arm_angle = "search"` tries around `commanded_rad`, in its order (nearest
+/// first, + before −), with their grid steps.
+fn search_grid(commanded_rad: f64) -> impl Iterator<Item = (i32, f64)> {
+    let steps = (ARM_ANGLE_SEARCH_RAD / ARM_ANGLE_SEARCH_STEP_RAD).round() as i32;
+    (1..=steps).flat_map(|k| [k, -k]).map(move |k| {
+        (
+            k,
+            wrap(commanded_rad + f64::from(k) * ARM_ANGLE_SEARCH_STEP_RAD),
+        )
+    })
 }
 
 /// The tool pose whose wrist point is `wrist` with the tool at rotation `rot`.
@@ -571,26 +602,10 @@ fn arm_angle_search_keeps_the_commanded_tool_pose_inside_joint_limits_and_joint_
             let fits = |q: &[f64; 7]| arm.within_limits(q) && step_ratio(q) <= 1.0;
             let a = actions[i].map(f64::from);
             let commanded_phi = wrap(phi + a[7] * PI * config.action_arm_angle_scale);
-            let raw = Quaternion::new(
-                tool.quat[0] + a[3] * config.action_quat_scale,
-                tool.quat[1] + a[4] * config.action_quat_scale,
-                tool.quat[2] + a[5] * config.action_quat_scale,
-                tool.quat[3] + a[6] * config.action_quat_scale,
-            );
-            let desired = Isometry3::from_parts(
-                Translation3::new(
-                    tool.position_m[0] + a[0] * config.action_pos_scale_m,
-                    tool.position_m[1] + a[1] * config.action_pos_scale_m,
-                    tool.position_m[2] + a[2] * config.action_pos_scale_m,
-                ),
-                UnitQuaternion::from_quaternion(raw),
-            );
-            // The search grid in its order (+ before −, nearest first), the IK at each.
-            let steps = (ARM_ANGLE_SEARCH_RAD / ARM_ANGLE_SEARCH_STEP_RAD).round() as i32;
-            let grid = (1..=steps).flat_map(|k| [k, -k]).filter_map(|k| {
-                let other = wrap(commanded_phi + f64::from(k) * ARM_ANGLE_SEARCH_STEP_RAD);
-                arm.ik(&desired, other, &joints).ok().map(|q| (k, q))
-            });
+            let desired = commanded_tool(&tool, &a, &config);
+            // The IK at each arm angle of the search grid, in the search's order.
+            let grid = search_grid(commanded_phi)
+                .filter_map(|(k, phi)| arm.ik(&desired, phi, &joints).ok().map(|q| (k, q)));
             if ef.joint_limit && !e.joint_limit && e.singularity {
                 // No arm angle fits both: the step toward the nearest solution inside the
                 // limits, shortened to the joint step.
@@ -685,7 +700,8 @@ fn pushing_joint_6_past_its_limit_steps_toward_an_arm_angle_that_keeps_it_inside
         // (on the quaternion as the environment observes it).
         let mut beyond = q;
         beyond[5] += 0.02;
-        let (q0, q1) = (env.tool_pose(ArmSide::Right).quat, quat(&beyond));
+        let tool0 = env.tool_pose(ArmSide::Right);
+        let (q0, q1) = (tool0.quat, quat(&beyond));
         let sign = if q0.iter().zip(&q1).map(|(a, b)| a * b).sum::<f64>() < 0.0 {
             -1.0
         } else {
@@ -708,23 +724,13 @@ fn pushing_joint_6_past_its_limit_steps_toward_an_arm_angle_that_keeps_it_inside
         }
         pushed += 1;
         // The nearest arm angle of the grid whose solution is inside the limits.
-        let tool = arm.fk(&q).tool;
-        let raw = Quaternion::new(
-            q0[0] + f64::from(a[3]) * config.action_quat_scale,
-            q0[1] + f64::from(a[4]) * config.action_quat_scale,
-            q0[2] + f64::from(a[5]) * config.action_quat_scale,
-            q0[3] + f64::from(a[6]) * config.action_quat_scale,
-        );
-        let desired = Isometry3::from_parts(tool.translation, UnitQuaternion::from_quaternion(raw));
-        let steps = (ARM_ANGLE_SEARCH_RAD / ARM_ANGLE_SEARCH_STEP_RAD).round() as i32;
-        let nearest = (1..=steps).flat_map(|k| [k, -k]).find(|&k| {
-            arm.ik(
-                &desired,
-                wrap(phi + f64::from(k) * ARM_ANGLE_SEARCH_STEP_RAD),
-                &q,
-            )
-            .is_ok_and(|s| arm.within_limits(&s))
-        });
+        let desired = commanded_tool(&tool0, &a.map(f64::from), &config);
+        let nearest = search_grid(phi)
+            .find(|&(_, other)| {
+                arm.ik(&desired, other, &q)
+                    .is_ok_and(|s| arm.within_limits(&s))
+            })
+            .map(|(k, _)| k);
         // A joint-limit event exactly where no arm angle keeps the joints inside.
         assert_eq!(r.right.events.joint_limit, nearest.is_none());
         let Some(k) = nearest else {
