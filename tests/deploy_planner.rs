@@ -346,6 +346,7 @@ fn planner_held_escape_replays_the_evaluations_held_escape_run() {
         scenario: Scenario::CollisionProne,
         tasks: 600,
         seed: 0,
+        range: 1.0,
         trajectory_tasks: 600,
         held_escape: 1.0,
     };

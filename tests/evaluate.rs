@@ -7,7 +7,7 @@ use std::sync::Arc;
 use dual_arm_env::DualArmRobot;
 use dual_arm_env::config::{EnvConfig, Scenario};
 use dual_arm_env::env::Events;
-use dual_arm_env::planners::{EpisodeRecord, EventCycles};
+use dual_arm_env::planners::{ArmEvents, EpisodeRecord, EventCycles};
 use dual_arm_sac::evaluate::{
     EvalError, EvalOptions, PlannerKind, PlannerSummary, TaskListSpec, evaluate, evaluate_scenario,
 };
@@ -27,6 +27,7 @@ fn record(
         reached_cycle: [None, None],
         events,
         event_cycles: EventCycles::default(),
+        arm_events: [ArmEvents::default(); 2],
         time_to_target_s: time_s,
         path_length_m: path_m,
         plan_time_s: 0.002,
@@ -80,6 +81,95 @@ fn rates_and_means_of_hand_made_records() {
     );
 }
 
+#[test]
+fn per_arm_shares_count_each_arm_until_it_reached() {
+    let none = Events::default();
+    let jl = Events {
+        joint_limit: true,
+        ..none
+    };
+    let sc_jl = Events {
+        self_collision: true,
+        ..jl
+    };
+    let arm = |any, authors| ArmEvents { any, authors };
+    let mut a = record(true, sc_jl, Some(1.0), [1.0, 1.0], true);
+    a.reached_cycle = [Some(100), Some(120)];
+    a.arm_events = [arm(sc_jl, jl), arm(none, none)];
+    let mut b = record(false, jl, None, [1.0, 1.0], true);
+    b.reached_cycle = [Some(90), None];
+    b.arm_events = [arm(jl, none), arm(jl, jl)];
+    let s = PlannerSummary::from_records("x", &[a, b]);
+    // By hand, over 4 arms: 3 reached; any cycle: self-collision 1, joint limit 3; the
+    // authors' count: joint limit 2.
+    assert_eq!(s.arm_reached_pct, 75.0);
+    assert_eq!(
+        (s.per_arm.self_collision_pct, s.per_arm.joint_limit_pct),
+        (25.0, 75.0)
+    );
+    assert_eq!(
+        (
+            s.per_arm_authors.self_collision_pct,
+            s.per_arm_authors.joint_limit_pct
+        ),
+        (0.0, 50.0)
+    );
+    assert_eq!((s.per_arm.reach_pct, s.per_arm.singularity_pct), (0.0, 0.0));
+    // The per-task columns as before: 2 of 2 with a joint limit, 1 with a self-collision.
+    assert_eq!((s.joint_limit_pct, s.self_collision_pct), (100.0, 50.0));
+}
+
+#[test]
+fn the_range_narrows_the_task_list_and_must_be_a_share() {
+    let robot = robot();
+    let env = EnvConfig {
+        max_steps: 1,
+        task_joint_ranges_deg: None,
+        ..EnvConfig::default()
+    };
+    let spec = |range| TaskListSpec {
+        scenario: Scenario::Random,
+        tasks: 20,
+        seed: 5,
+        range,
+        trajectory_tasks: 0,
+        held_escape: 0.0,
+    };
+    let planners = [PlannerKind::JointLinear];
+    let half = evaluate_scenario(&robot, &env, spec(0.5), &planners, None).unwrap();
+    // Eq. 25 at S = 0.5: every start and target joint within the central half of its limits.
+    for t in &half.tasks {
+        for (arm, lim) in [
+            (&t.right, robot.right.limits()),
+            (&t.left, robot.left.limits()),
+        ] {
+            for q in [arm.start_joints, arm.target_joints] {
+                for (k, qk) in q.iter().enumerate() {
+                    let (lo, hi) = (lim.lower_rad[k], lim.upper_rad[k]);
+                    let mid = 0.5 * (lo + hi);
+                    assert!(
+                        (qk - mid).abs() <= 0.25 * (hi - lo) + 1e-12,
+                        "joint {k}: {qk}"
+                    );
+                }
+            }
+        }
+    }
+    let full = evaluate_scenario(&robot, &env, spec(1.0), &planners, None).unwrap();
+    assert_ne!(full.tasks, half.tasks);
+    for range in [0.0, 1.5, f64::NAN] {
+        let bad = EvalOptions {
+            planners: planners.to_vec(),
+            range,
+            tasks: 1,
+            out_dir: std::env::temp_dir().join("dual-arm-eval-never"),
+            ..EvalOptions::default()
+        };
+        let e = evaluate(&bad).unwrap_err();
+        assert!(e.to_string().contains("--range"), "{e}");
+    }
+}
+
 /// Records without their wall-clock fields, for comparing runs.
 fn strip(records: &[EpisodeRecord]) -> Vec<EpisodeRecord> {
     records.iter().map(|e| e.without_timing()).collect()
@@ -115,6 +205,7 @@ fn results_do_not_depend_on_the_thread_count_and_repeat_with_the_seed() {
         scenario: Scenario::CollisionProne,
         tasks: 6,
         seed,
+        range: 1.0,
         trajectory_tasks: 0,
         held_escape: 0.0,
     };
@@ -243,6 +334,7 @@ fn held_escape_moves_arms_the_safety_layer_holds_and_repeats_with_the_seed() {
         scenario: Scenario::Random,
         tasks: 40,
         seed: 0,
+        range: 1.0,
         trajectory_tasks: 40,
         held_escape: p,
     };

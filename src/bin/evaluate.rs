@@ -51,6 +51,10 @@ struct Args {
     /// Seed of the task lists.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Eq. 25's S of the task lists (1 as in the paper's text; the authors' evaluation script
+    /// drew at 0.7).
+    #[arg(long, default_value_t = 1.0)]
+    range: f64,
     /// Simulation mode (default: the config's).
     #[arg(long)]
     mode: Option<ModeArg>,
@@ -122,6 +126,7 @@ fn run() -> Result<()> {
         scenarios,
         tasks: args.tasks,
         seed: args.seed,
+        range: args.range,
         mode: args.mode.map(|m| match m {
             ModeArg::Kinematic => SimMode::Kinematic,
             ModeArg::Dynamic => SimMode::Dynamic,

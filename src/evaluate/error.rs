@@ -23,6 +23,9 @@ pub enum EvalError {
     /// `--held-escape` outside [0, 1].
     #[error("--held-escape {0}: a probability, must be in [0, 1]")]
     HeldEscape(f64),
+    /// `--range` outside (0, 1].
+    #[error("--range {0}: eq. 25's S, must be in (0, 1]")]
+    Range(f64),
     /// The checkpoint directory has no agents.
     #[error("checkpoint {path}: {message}")]
     Checkpoint {

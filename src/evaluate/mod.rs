@@ -18,4 +18,4 @@ pub use plots::{write_rate_chart, write_trajectory_picture};
 pub use report::{ScenarioResults, markdown_tables, write_results};
 pub use runner::{EvalResults, TaskListSpec, evaluate, evaluate_scenario};
 pub use sac_planner::{SacPlanner, resolve_checkpoint};
-pub use summary::PlannerSummary;
+pub use summary::{EventShares, PlannerSummary};

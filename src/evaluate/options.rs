@@ -73,6 +73,9 @@ pub struct EvalOptions {
     pub tasks: usize,
     /// Seed of the task lists (default: 0).
     pub seed: u64,
+    /// Eq. 25's S of the task lists (default: 1, the paper's text; the authors' evaluation
+    /// script draws at 0.7).
+    pub range: f64,
     /// Override of the config's simulation mode.
     pub mode: Option<SimMode>,
     /// Override of the timeout in cycles (default: the config's `env.max_steps`).
@@ -99,6 +102,7 @@ impl Default for EvalOptions {
             ],
             tasks: 1000,
             seed: 0,
+            range: 1.0,
             mode: None,
             max_steps: None,
             out_dir: PathBuf::from("evaluation"),

@@ -28,7 +28,7 @@ pub struct ScenarioResults {
 
 fn table_number(s: Scenario) -> &'static str {
     match s {
-        Scenario::Random => "Table 5 — completely random tasks (S = 1)",
+        Scenario::Random => "Table 5 — completely random tasks",
         Scenario::FixedOrientation => "Table 6 — random positions, fixed orientation",
         Scenario::CollisionProne => "Table 7 — collision-prone zone (|y| ≤ 0.20 m)",
     }
@@ -44,10 +44,11 @@ pub fn markdown_tables(results: &EvalResults, options: &EvalOptions) -> String {
     for s in &results.scenarios {
         let _ = writeln!(
             md,
-            "### {} ({} tasks, seed {}, {:?} mode, timeout {} cycles{})\n",
+            "### {} ({} tasks, seed {}, S = {}, {:?} mode, timeout {} cycles{})\n",
             table_number(s.scenario),
             s.tasks.len(),
             options.seed,
+            options.range,
             results.env.mode,
             results.env.max_steps,
             if options.held_escape > 0.0 {
@@ -78,8 +79,29 @@ pub fn markdown_tables(results: &EvalResults, options: &EvalOptions) -> String {
             );
         }
         md.push('\n');
+        md.push_str("| Per arm | Reached | Self-Collision | Joint Limit | Reach | Singularity | Authors' count: Self-Collision | Joint Limit | Reach | Singularity |\n");
+        md.push_str("|---|---|---|---|---|---|---|---|---|---|\n");
+        for (kind, m) in s.records.iter().map(|(k, _)| k).zip(&s.summaries) {
+            let (a, b) = (&m.per_arm, &m.per_arm_authors);
+            let _ = writeln!(
+                md,
+                "| {} | {:.1}% | {:.1}% | {:.1}% | {:.1}% | {:.1}% | {:.1}% | {:.1}% | {:.1}% | {:.1}% |",
+                kind.name(),
+                m.arm_reached_pct,
+                a.self_collision_pct,
+                a.joint_limit_pct,
+                a.reach_pct,
+                a.singularity_pct,
+                b.self_collision_pct,
+                b.joint_limit_pct,
+                b.reach_pct,
+                b.singularity_pct
+            );
+        }
+        md.push('\n');
     }
     md.push_str("Rates: share of tasks with at least one event of the kind. Time to target and tool path (per arm) over the successful tasks. Success: both tools within 0.01 m and quaternion distance 0.2 before the timeout; events never stop a task.\n");
+    md.push_str("Per arm: share of arms (two per task) until each reached. Authors' count: as the authors' evaluation script (train/src/test_run.py) counts, per arm: self-collision, joint limit and reach on two consecutive cycles, singularity on a cycle after the first six that the arm outlives.\n");
     md
 }
 
@@ -100,6 +122,7 @@ struct JsonRecords<'a> {
 struct JsonResults<'a> {
     seed: u64,
     tasks: usize,
+    range: f64,
     mode: dual_arm_env::config::SimMode,
     max_steps: usize,
     held_escape: f64,
@@ -133,6 +156,7 @@ pub fn write_results(
     let json = JsonResults {
         seed: options.seed,
         tasks: options.tasks,
+        range: options.range,
         mode: results.env.mode,
         max_steps: results.env.max_steps,
         held_escape: options.held_escape,

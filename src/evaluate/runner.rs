@@ -41,6 +41,8 @@ pub struct TaskListSpec {
     pub tasks: usize,
     /// Seed of the list (and of RRT-Connect).
     pub seed: u64,
+    /// Eq. 25's S of the list (1 in the paper's text).
+    pub range: f64,
     /// Records of the first this many tasks keep their trajectories.
     pub trajectory_tasks: usize,
     /// Planners that issue tool actions (`sac`, `workspace-linear`, `workspace-linear-held`): probability that an arm
@@ -49,7 +51,7 @@ pub struct TaskListSpec {
     pub held_escape: f64,
 }
 
-/// Runs `planners` on the task list of `spec` (S = 1, final tolerances).
+/// Runs `planners` on the task list of `spec` (final tolerances).
 pub fn evaluate_scenario(
     robot: &Arc<DualArmRobot>,
     env: &EnvConfig,
@@ -61,11 +63,12 @@ pub fn evaluate_scenario(
         scenario,
         tasks: n,
         seed,
+        range,
         trajectory_tasks,
         held_escape,
     } = spec;
     let sampler = TaskSampler::new(env, scenario);
-    let tasks = sample_tasks(robot, &sampler, 1.0, n, seed)?;
+    let tasks = sample_tasks(robot, &sampler, range, n, seed)?;
     let curriculum = Curriculum::final_values(env.curriculum);
     // The env's own first task is never used: `run_episode` starts the given one.
     let env_cfg = EnvConfig {
@@ -139,6 +142,9 @@ pub fn evaluate(options: &EvalOptions) -> Result<EvalResults, EvalError> {
     if !(0.0..=1.0).contains(&options.held_escape) {
         return Err(EvalError::HeldEscape(options.held_escape));
     }
+    if !(options.range > 0.0 && options.range <= 1.0) {
+        return Err(EvalError::Range(options.range));
+    }
     let (config, ckpt) = load_config(options)?;
     let mut env = config.env.clone();
     if let Some(mode) = options.mode {
@@ -173,6 +179,7 @@ pub fn evaluate(options: &EvalOptions) -> Result<EvalResults, EvalError> {
                 scenario,
                 tasks: options.tasks,
                 seed: options.seed,
+                range: options.range,
                 trajectory_tasks: options.plot_tasks,
                 held_escape: options.held_escape,
             };

@@ -1,5 +1,6 @@
 //! `PlannerSummary`: the rates and means of Tables 5–7 from a list of episode records.
 
+use dual_arm_env::env::Events;
 use dual_arm_env::planners::EpisodeRecord;
 use serde::{Deserialize, Serialize};
 
@@ -20,6 +21,13 @@ pub struct PlannerSummary {
     pub reach_pct: f64,
     /// Share of tasks with at least one singularity event (%).
     pub singularity_pct: f64,
+    /// Share of arms (two per task) that reached their target (%).
+    pub arm_reached_pct: f64,
+    /// Shares of arms with each event kind on at least one cycle (%).
+    pub per_arm: EventShares,
+    /// Shares of arms with each event kind as the authors' evaluation script counts them
+    /// ([`dual_arm_env::planners::ArmEvents::authors`]) (%).
+    pub per_arm_authors: EventShares,
     /// Mean time until both arms reached, over the successful tasks (s); `None` without any.
     pub mean_time_to_target_s: Option<f64>,
     /// Mean tool path length per arm, over the successful tasks (m); `None` without any.
@@ -30,6 +38,33 @@ pub struct PlannerSummary {
     pub mean_plan_time_ms: f64,
     /// Mean command time per cycle (ms), averaged over the tasks.
     pub mean_cycle_time_ms: f64,
+}
+
+/// Shares with each event kind (%).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EventShares {
+    /// Self-collision.
+    pub self_collision_pct: f64,
+    /// Joint limit.
+    pub joint_limit_pct: f64,
+    /// Reach.
+    pub reach_pct: f64,
+    /// Singularity.
+    pub singularity_pct: f64,
+}
+
+impl EventShares {
+    /// The shares of `events` with each kind.
+    fn of<'a>(events: impl Iterator<Item = &'a Events> + Clone) -> Self {
+        let n = events.clone().count();
+        let share = |f: fn(&Events) -> bool| pct(events.clone().filter(|e| f(e)).count(), n);
+        Self {
+            self_collision_pct: share(|e| e.self_collision),
+            joint_limit_pct: share(|e| e.joint_limit),
+            reach_pct: share(|e| e.reach),
+            singularity_pct: share(|e| e.singularity),
+        }
+    }
 }
 
 fn pct(count: usize, n: usize) -> f64 {
@@ -59,6 +94,24 @@ impl PlannerSummary {
             joint_limit_pct: share(|r| r.events.joint_limit),
             reach_pct: share(|r| r.events.reach),
             singularity_pct: share(|r| r.events.singularity),
+            arm_reached_pct: pct(
+                records
+                    .iter()
+                    .flat_map(|r| r.reached_cycle)
+                    .filter(Option::is_some)
+                    .count(),
+                2 * n,
+            ),
+            per_arm: EventShares::of(
+                records
+                    .iter()
+                    .flat_map(|r| r.arm_events.iter().map(|a| &a.any)),
+            ),
+            per_arm_authors: EventShares::of(
+                records
+                    .iter()
+                    .flat_map(|r| r.arm_events.iter().map(|a| &a.authors)),
+            ),
             mean_time_to_target_s: mean(successes().filter_map(|r| r.time_to_target_s)),
             mean_path_length_m: mean(
                 successes().map(|r| 0.5 * (r.path_length_m[0] + r.path_length_m[1])),

@@ -34,6 +34,40 @@ impl EventCycles {
     }
 }
 
+/// One arm's event kinds in one episode, counted two ways.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ArmEvents {
+    /// Kinds on at least one cycle (the tables' count, SPEC §8).
+    pub any: Events,
+    /// Kinds as the authors' evaluation script (`train/src/test_run.py`) counts them: a
+    /// self-collision, joint-limit or reach event on two consecutive cycles; a singularity
+    /// clamp on a cycle after the first six that the arm outlives by a cycle.
+    pub authors: Events,
+}
+
+/// The per-arm state of [`ArmEvents::authors`] across cycles.
+#[derive(Clone, Copy, Debug, Default)]
+struct AuthorsCount {
+    last: Events,
+    singularity_pending: bool,
+}
+
+impl AuthorsCount {
+    /// Adds the arm's events `e` of cycle `cycle` (1-based) to `tally`.
+    fn count(&mut self, tally: &mut ArmEvents, e: &Events, cycle: usize) {
+        tally.any.merge(e);
+        let a = &mut tally.authors;
+        a.self_collision |= e.self_collision && self.last.self_collision;
+        a.joint_limit |= e.joint_limit && self.last.joint_limit;
+        a.reach |= e.reach && self.last.reach;
+        // test_run.py: from its seventh cycle on (`__ > 5`), a flagged cycle arms the count and
+        // any later cycle of the arm records it.
+        a.singularity |= self.singularity_pending;
+        self.singularity_pending |= cycle > 6 && e.singularity;
+        self.last = *e;
+    }
+}
+
 /// What to keep of an episode beyond its record.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct EpisodeOptions {
@@ -58,6 +92,8 @@ pub struct EpisodeRecord {
     pub events: Events,
     /// Cycles with each event kind.
     pub event_cycles: EventCycles,
+    /// Each arm's event kinds [right, left], up to the cycle it reached.
+    pub arm_events: [ArmEvents; 2],
     /// Time until both arms reached (s), on success.
     pub time_to_target_s: Option<f64>,
     /// Length of each tool's path [right, left] (m).
@@ -105,6 +141,8 @@ pub fn run_episode(
     let mut trajectory = options.record_trajectory.then(|| vec![joints_pair(env)]);
     let mut events = Events::default();
     let mut event_cycles = EventCycles::default();
+    let mut arm_events = [ArmEvents::default(); 2];
+    let mut authors = [AuthorsCount::default(); 2];
     let mut reached_cycle = [None; 2];
     let mut path_length_m = [0.0; 2];
     let mut command_time_s = 0.0;
@@ -120,6 +158,9 @@ pub fn run_episode(
         for (i, side) in ArmSide::BOTH.into_iter().enumerate() {
             let arm = result.arm(side);
             events.merge(&arm.events);
+            if reached_cycle[i].is_none() {
+                authors[i].count(&mut arm_events[i], &arm.events, result.cycle_in_round);
+            }
             path_length_m[i] += (env.arm_fk(side).tool.translation.vector - before[i]).norm();
             if arm.terminated {
                 reached_cycle[i] = Some(result.cycle_in_round);
@@ -141,6 +182,7 @@ pub fn run_episode(
                 reached_cycle,
                 events,
                 event_cycles,
+                arm_events,
                 time_to_target_s: result
                     .round_succeeded
                     .then(|| cycles as f64 * env.config().cycle_s),
@@ -150,5 +192,55 @@ pub fn run_episode(
                 trajectory,
             });
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn events(self_collision: bool, joint_limit: bool, singularity: bool) -> Events {
+        Events {
+            self_collision,
+            joint_limit,
+            singularity,
+            ..Events::default()
+        }
+    }
+
+    /// Counts a cycle sequence (cycle 1 first) the way `run_episode` does for one arm.
+    fn tally(cycles: &[Events]) -> ArmEvents {
+        let mut tally = ArmEvents::default();
+        let mut count = AuthorsCount::default();
+        for (i, e) in cycles.iter().enumerate() {
+            count.count(&mut tally, e, i + 1);
+        }
+        tally
+    }
+
+    #[test]
+    fn the_authors_count_needs_two_consecutive_cycles_and_skips_six_for_singularity() {
+        let none = Events::default();
+        // Self-collision and joint limit on alternating cycles, a clamp on cycles 1–6: each kind
+        // on some cycle, none as test_run.py counts.
+        let mut cycles = vec![
+            events(true, false, true),
+            events(false, true, true),
+            events(true, false, true),
+            events(false, true, true),
+            none,
+            events(false, false, true),
+        ];
+        let t = tally(&cycles);
+        assert_eq!(t.any, events(true, true, true));
+        assert_eq!(t.authors, none);
+        // A joint-limit event on cycles 7 and 8: counted. A clamp on cycle 9, the arm's last:
+        // not counted (nothing records it); one more cycle records it.
+        cycles.extend([events(false, true, false), events(false, true, false)]);
+        assert_eq!(tally(&cycles).authors, events(false, true, false));
+        cycles.push(events(false, false, true));
+        assert_eq!(tally(&cycles).authors, events(false, true, false));
+        cycles.push(none);
+        assert_eq!(tally(&cycles).authors, events(false, true, true));
     }
 }

@@ -9,7 +9,7 @@ mod rrt_connect;
 mod task_list;
 mod workspace_linear;
 
-pub use episode::{EpisodeOptions, EpisodeRecord, EventCycles, run_episode};
+pub use episode::{ArmEvents, EpisodeOptions, EpisodeRecord, EventCycles, run_episode};
 pub use joint_linear::{JointLinear, SPEED_MARGIN};
 pub use planner::{Command, Planner, sync_step};
 pub use rrt_connect::{RrtConfig, RrtConnect, RrtPath, plan_rrt_connect};
