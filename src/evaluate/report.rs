@@ -81,12 +81,12 @@ pub fn markdown_tables(results: &EvalResults, options: &EvalOptions) -> String {
         md.push('\n');
         md.push_str("| Per arm | Reached | Self-Collision | Joint Limit | Reach | Singularity | Authors' count: Self-Collision | Joint Limit | Reach | Singularity |\n");
         md.push_str("|---|---|---|---|---|---|---|---|---|---|\n");
-        for (kind, m) in s.records.iter().map(|(k, _)| k).zip(&s.summaries) {
+        for m in &s.summaries {
             let (a, b) = (&m.per_arm, &m.per_arm_authors);
             let _ = writeln!(
                 md,
                 "| {} | {:.1}% | {:.1}% | {:.1}% | {:.1}% | {:.1}% | {:.1}% | {:.1}% | {:.1}% | {:.1}% |",
-                kind.name(),
+                m.planner,
                 m.arm_reached_pct,
                 a.self_collision_pct,
                 a.joint_limit_pct,

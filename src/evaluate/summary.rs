@@ -86,14 +86,15 @@ impl PlannerSummary {
         let n = records.len();
         let share = |f: fn(&EpisodeRecord) -> bool| pct(records.iter().filter(|r| f(r)).count(), n);
         let successes = || records.iter().filter(|r| r.success);
+        let per_task = EventShares::of(records.iter().map(|r| &r.events));
         Self {
             planner: planner.to_string(),
             tasks: n,
             success_pct: share(|r| r.success),
-            self_collision_pct: share(|r| r.events.self_collision),
-            joint_limit_pct: share(|r| r.events.joint_limit),
-            reach_pct: share(|r| r.events.reach),
-            singularity_pct: share(|r| r.events.singularity),
+            self_collision_pct: per_task.self_collision_pct,
+            joint_limit_pct: per_task.joint_limit_pct,
+            reach_pct: per_task.reach_pct,
+            singularity_pct: per_task.singularity_pct,
             arm_reached_pct: pct(
                 records
                     .iter()
