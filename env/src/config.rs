@@ -140,6 +140,20 @@ pub enum QuatVecScale {
     Softened,
 }
 
+/// Which way quat_vec turns the tool (`env.observation.arc`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ArcChoice {
+    /// Along the short arc; quat_rev along the long one (eqs. 12–13).
+    #[default]
+    Short,
+    /// Not in the paper: as `short`, but the two swap where the straight tool path to the target
+    /// along the short arc comes within 5° of joint 4's or joint 6's limits at every arm angle
+    /// and the one along the long arc does not (`kinematics::PoseGeometry::margin_rad`,
+    /// `observation::ARC_MARGIN_RAD`).
+    Feasible,
+}
+
 /// The ‖q1 − q_curr‖ of [`QuatVecScale::Softened`] at which quat_vec has half its full length:
 /// one tenth of the slerp arc, so a quat distance of about 0.2, the final orientation tolerance.
 pub const QUAT_VEC_SOFTENING: f64 = 0.02;
@@ -167,6 +181,8 @@ pub struct ObservationGroups {
     pub pos_vec: PosVecScale,
     /// quat_vec's scale: `step` or `softened` (default: step).
     pub quat_vec: QuatVecScale,
+    /// Which arc quat_vec follows: `short` or `feasible` (default: short).
+    pub arc: ArcChoice,
 }
 
 impl Default for ObservationGroups {
@@ -181,6 +197,7 @@ impl Default for ObservationGroups {
             theta_tar: true,
             pos_vec: PosVecScale::Box,
             quat_vec: QuatVecScale::Step,
+            arc: ArcChoice::Short,
         }
     }
 }

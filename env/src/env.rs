@@ -25,6 +25,7 @@ use crate::config::{
 use crate::curriculum::Curriculum;
 use crate::hindsight::{HindsightGoal, ToolPose};
 use crate::kinematics::ArmFk;
+use crate::kinematics::PoseGeometry;
 use crate::observation::{FULL_OBS_DIM, ObsInput, ObservationSpec};
 use crate::reward::{DenseReward, dense_reward, quat_distance};
 use crate::robot::{ArmModel, ArmSide, DualArmRobot};
@@ -337,6 +338,8 @@ pub struct DualArmEnv {
     robot: Arc<DualArmRobot>,
     config: EnvConfig,
     spec: ObservationSpec,
+    /// Each arm's [`PoseGeometry`] ([right, left]).
+    geometry: [PoseGeometry; 2],
     sampler: TaskSampler,
     limits_m: [f64; 15],
     rng: ChaCha8Rng,
@@ -390,6 +393,10 @@ impl DualArmEnv {
         ];
         let mut env = Self {
             spec: ObservationSpec::new(config.observation),
+            geometry: [
+                PoseGeometry::of(&robot.right),
+                PoseGeometry::of(&robot.left),
+            ],
             robot,
             config: config.clone(),
             sampler,
@@ -1063,6 +1070,7 @@ impl DualArmEnv {
                 elbow: s.fk.elbow,
                 wrist: s.fk.wrist,
                 target_joints_rad: &s.target_joints_phi0,
+                geometry: &self.geometry[i],
             };
             self.spec.write(&input, &mut self.observations[i]);
         }

@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::EnvConfig;
 use crate::curriculum::Curriculum;
 use crate::env::target_joints_phi0;
+use crate::kinematics::PoseGeometry;
 use crate::observation::{GoalInput, ObservationSpec};
 use crate::reward::{dense_reward, quat_distance};
 use crate::robot::ArmModel;
@@ -89,6 +90,7 @@ pub fn relabel(
     obs: &mut [f32],
     next_obs: &mut [f32],
 ) -> (f32, bool) {
+    let geometry = PoseGeometry::of(arm);
     let goal_input = |tool: &ToolPose| GoalInput {
         shoulder: arm.shoulder_point(),
         box_half_size_m: arm.upper_arm_length_m()
@@ -100,6 +102,7 @@ pub fn relabel(
         target_quat: goal.pose.quat,
         target_joints_rad: &goal.target_joints_phi0,
         limits: arm.limits(),
+        geometry: &geometry,
     };
     spec.write_goal(&goal_input(&poses.before), obs);
     spec.write_goal(&goal_input(&poses.after), next_obs);

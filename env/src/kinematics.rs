@@ -1,10 +1,91 @@
 //! Forward kinematics of an SRS arm from its URDF joint tree: tool pose, shoulder / elbow /
 //! wrist points and the role capsules, all in the world frame.
 
-use nalgebra::{Isometry3, Point3};
+use nalgebra::{Isometry3, Point3, Quaternion, UnitQuaternion, Vector3};
+
+use std::f64::consts::PI;
 
 use crate::Capsule;
-use crate::robot::ArmModel;
+use crate::robot::{ArmModel, JointLimits};
+
+/// Joint 4 (the elbow) of an SRS arm.
+const ELBOW: usize = 3;
+/// Joint 6 (the wrist pitch) of an SRS arm.
+const WRIST: usize = 5;
+
+/// What decides, from a tool pose alone, whether some arm angle reaches it inside the limits of
+/// joints 4 and 6 (the ones the arm angle does not free: joints 1, 3, 5, 7 of the lab arm are
+/// continuous, and joint 2's 240° always leave a branch).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PoseGeometry {
+    /// Shoulder point (world frame).
+    pub shoulder: Point3<f64>,
+    /// Wrist point in the tool frame (fixed: joints 5–7 meet there).
+    pub wrist_in_tool: Vector3<f64>,
+    /// Shoulder → elbow point (m).
+    pub upper_arm_m: f64,
+    /// Elbow point → wrist (m).
+    pub forearm_m: f64,
+}
+
+impl PoseGeometry {
+    /// The geometry of `arm`, read off its forward kinematics at zero joints.
+    pub fn of(arm: &ArmModel) -> Self {
+        let fk = arm.fk(&[0.0; 7]);
+        Self {
+            shoulder: fk.shoulder,
+            wrist_in_tool: (fk.tool.inverse() * fk.wrist).coords,
+            upper_arm_m: (fk.elbow - fk.shoulder).norm(),
+            forearm_m: (fk.wrist - fk.elbow).norm(),
+        }
+    }
+
+    /// Whether some arm angle places the tool at (`position`, `quat` [w, x, y, z]) with joints 4
+    /// and 6 inside `limits`. |θ4| is the angle between upper arm and forearm, fixed by the
+    /// shoulder–wrist distance (law of cosines; either sign). |θ6| is the angle between forearm
+    /// and end link: as φ turns, the forearm sweeps a cone of half-angle β about the
+    /// shoulder–wrist line, so the smallest |θ6| is |γ − β|, γ the end link's angle to that line;
+    /// θ6's sign flips with joints 5 and 7 turned by π, so the larger bound counts.
+    pub fn reachable(&self, position: &Point3<f64>, quat: &[f64; 4], limits: &JointLimits) -> bool {
+        self.margin_rad(position, quat, limits) >= 0.0
+    }
+
+    /// How far (rad) joints 4 and 6 stay inside their limits at the best arm angle for this
+    /// tool pose (the smaller of the two; negative outside, −π where the wrist is out of the
+    /// elbow's reach). See [`Self::reachable`].
+    pub fn margin_rad(&self, position: &Point3<f64>, quat: &[f64; 4], limits: &JointLimits) -> f64 {
+        let r =
+            UnitQuaternion::from_quaternion(Quaternion::new(quat[0], quat[1], quat[2], quat[3]));
+        let wrist = position + r * self.wrist_in_tool;
+        let axis = wrist - self.shoulder;
+        let d = axis.norm();
+        let (l1, l2) = (self.upper_arm_m, self.forearm_m);
+        let cos4 = (d * d - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
+        if !(-1.0..=1.0).contains(&cos4) {
+            return -PI;
+        }
+        let elbow = if limits.continuous[ELBOW] {
+            PI
+        } else {
+            let q4 = cos4.acos();
+            let inside = |q: f64| (q - limits.lower_rad[ELBOW]).min(limits.upper_rad[ELBOW] - q);
+            inside(q4).max(inside(-q4))
+        };
+        let wrist_margin = if limits.continuous[WRIST] {
+            PI
+        } else {
+            let beta = ((l2 * l2 + d * d - l1 * l1) / (2.0 * l2 * d))
+                .clamp(-1.0, 1.0)
+                .acos();
+            let gamma = (position - wrist).angle(&axis);
+            let bound = limits.lower_rad[WRIST]
+                .abs()
+                .max(limits.upper_rad[WRIST].abs());
+            bound - (gamma - beta).abs()
+        };
+        elbow.min(wrist_margin)
+    }
+}
 
 /// Forward kinematics of one arm at one configuration (world frame).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -9,8 +9,10 @@ use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::config::{
-    ObservationGroups, POS_VEC_SOFTENING_M, PosVecScale, QUAT_VEC_SOFTENING, QuatVecScale,
+    ArcChoice, ObservationGroups, POS_VEC_SOFTENING_M, PosVecScale, QUAT_VEC_SOFTENING,
+    QuatVecScale,
 };
+use crate::kinematics::PoseGeometry;
 use crate::robot::JointLimits;
 
 /// The full observation length of Table 3.
@@ -79,6 +81,8 @@ pub struct ObsInput<'a> {
     pub wrist: Point3<f64>,
     /// IK joints at the target with φ = 0.
     pub target_joints_rad: &'a [f64; 7],
+    /// The arm's geometry, for [`ArcChoice::Feasible`].
+    pub geometry: &'a PoseGeometry,
 }
 
 impl<'a> ObsInput<'a> {
@@ -93,6 +97,7 @@ impl<'a> ObsInput<'a> {
             target_quat: self.target_quat,
             target_joints_rad: self.target_joints_rad,
             limits: self.limits,
+            geometry: self.geometry,
         }
     }
 }
@@ -118,16 +123,61 @@ pub struct GoalInput<'a> {
     pub target_joints_rad: &'a [f64; 7],
     /// Joint limits (continuous joints are read modulo 2π).
     pub limits: &'a JointLimits,
+    /// The arm's geometry, for [`ArcChoice::Feasible`].
+    pub geometry: &'a PoseGeometry,
 }
 
-/// T_vec without quat_rev: pos_vec (3) and quat_vec (4).
-fn t_vec_values(g: &GoalInput, groups: &ObservationGroups) -> [f64; 7] {
+/// Tool poses checked along a straight path to the target by [`ArcChoice::Feasible`].
+pub const ARC_PATH_SAMPLES: usize = 32;
+/// The margin to joint 4's and joint 6's limits that [`ArcChoice::Feasible`] asks of a straight
+/// path (5°; chosen on 3 000 Table 5 tasks of seeds 1–3 among 0°, 5°, 10°: docs/experiments.md,
+/// session 15).
+pub const ARC_MARGIN_RAD: f64 = 5.0 * std::f64::consts::PI / 180.0;
+
+/// The smallest [`PoseGeometry::margin_rad`] along the straight path from the tool to the target —
+/// position linear, orientation slerped along the arc through `q_end` (±q_tar) — at
+/// [`ARC_PATH_SAMPLES`] points after the current pose.
+fn straight_path_margin(g: &GoalInput, q_end: &[f64; 4]) -> f64 {
+    (1..=ARC_PATH_SAMPLES)
+        .map(|k| {
+            let t = k as f64 / ARC_PATH_SAMPLES as f64;
+            let p = g.tool_position + (g.target_position - g.tool_position) * t;
+            g.geometry
+                .margin_rad(&p, &slerp_along(&g.tool_quat, q_end, t), g.limits)
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The first slerp steps of the arc that quat_vec follows and of the other one (quat_rev): the
+/// short and the long arc (eqs. 12–13), swapped by [`ArcChoice::Feasible`] where the straight
+/// path along the short arc comes within [`ARC_MARGIN_RAD`] of joint 4's or joint 6's limits (at
+/// the best arm angle) and the one along the long arc does not.
+fn arc_steps(g: &GoalInput, groups: &ObservationGroups) -> ([f64; 4], [f64; 4]) {
+    let (short, long) = slerp_first_steps(&g.tool_quat, &g.target_quat);
+    if groups.arc == ArcChoice::Feasible {
+        let neg = g.target_quat.map(|c| -c);
+        let (short_end, long_end) = if dot4(&g.tool_quat, &g.target_quat) >= 0.0 {
+            (g.target_quat, neg)
+        } else {
+            (neg, g.target_quat)
+        };
+        // The long arc only where its path keeps the margin the short arc's does not.
+        if straight_path_margin(g, &short_end) < ARC_MARGIN_RAD
+            && straight_path_margin(g, &long_end) >= ARC_MARGIN_RAD
+        {
+            return (long, short);
+        }
+    }
+    (short, long)
+}
+
+/// T_vec without quat_rev: pos_vec (3) and quat_vec (4), `q1` the first step of quat_vec's arc.
+fn t_vec_values(g: &GoalInput, groups: &ObservationGroups, q1: &[f64; 4]) -> [f64; 7] {
     let d = g.tool_position - g.target_position;
     let v = match groups.pos_vec {
         PosVecScale::Box => d / g.box_half_size_m,
         PosVecScale::Softened => d / (d.norm() + POS_VEC_SOFTENING_M),
     };
-    let (q1, _) = slerp_first_steps(&g.tool_quat, &g.target_quat);
     let step: [f64; 4] = std::array::from_fn(|i| q1[i] - g.tool_quat[i]);
     let scale = match groups.quat_vec {
         QuatVecScale::Step => QUAT_STEP_SCALE,
@@ -144,9 +194,8 @@ fn t_vec_values(g: &GoalInput, groups: &ObservationGroups) -> [f64; 7] {
     ]
 }
 
-/// quat_rev (4).
-fn quat_rev_values(g: &GoalInput) -> [f64; 4] {
-    let (_, q_rev) = slerp_first_steps(&g.tool_quat, &g.target_quat);
+/// quat_rev (4), `q_rev` the first step of the other arc.
+fn quat_rev_values(g: &GoalInput, q_rev: &[f64; 4]) -> [f64; 4] {
     std::array::from_fn(|i| QUAT_STEP_SCALE * (q_rev[i] - g.tool_quat[i]))
 }
 
@@ -353,11 +402,14 @@ impl ObservationSpec {
             push(input.arm_angle_rad / std::f64::consts::PI);
         }
         let goal = input.goal();
+        let (q1, q_rev) = arc_steps(&goal, g);
         if g.t_vec {
-            t_vec_values(&goal, g).into_iter().for_each(&mut push);
+            t_vec_values(&goal, g, &q1).into_iter().for_each(&mut push);
         }
         if g.quat_rev {
-            quat_rev_values(&goal).into_iter().for_each(&mut push);
+            quat_rev_values(&goal, &q_rev)
+                .into_iter()
+                .for_each(&mut push);
         }
         if g.c_indx {
             input.collision_indices.iter().for_each(|&c| push(c));
@@ -384,14 +436,15 @@ impl ObservationSpec {
     pub fn write_goal(&self, goal: &GoalInput, out: &mut [f32]) {
         let g = &self.groups;
         let mut k = if g.s_curr { 8 } else { 0 };
+        let (q1, q_rev) = arc_steps(goal, g);
         if g.t_vec {
-            for v in t_vec_values(goal, g) {
+            for v in t_vec_values(goal, g, &q1) {
                 out[k] = v as f32;
                 k += 1;
             }
         }
         if g.quat_rev {
-            for v in quat_rev_values(goal) {
+            for v in quat_rev_values(goal, &q_rev) {
                 out[k] = v as f32;
                 k += 1;
             }

@@ -5,7 +5,9 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use dual_arm_env::config::{EnvConfig, ObservationGroups, PosVecScale, QuatVecScale, Scenario};
+use dual_arm_env::config::{
+    ArcChoice, EnvConfig, ObservationGroups, PosVecScale, QuatVecScale, Scenario,
+};
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::DualArmEnv;
 use dual_arm_env::hindsight::{ArmTransitionPoses, HindsightGoal, relabel};
@@ -20,20 +22,34 @@ fn robot() -> Arc<DualArmRobot> {
 
 #[test]
 fn relabelling_with_the_rounds_own_target_gives_the_transition_back() {
-    for (pos_vec, quat_vec) in [
-        (PosVecScale::Box, QuatVecScale::Step),
-        (PosVecScale::Softened, QuatVecScale::Softened),
+    for (pos_vec, quat_vec, arc) in [
+        (PosVecScale::Box, QuatVecScale::Step, ArcChoice::Short),
+        (
+            PosVecScale::Softened,
+            QuatVecScale::Softened,
+            ArcChoice::Short,
+        ),
+        (
+            PosVecScale::Softened,
+            QuatVecScale::Softened,
+            ArcChoice::Feasible,
+        ),
     ] {
-        relabelling_gives_the_transition_back(pos_vec, quat_vec);
+        relabelling_gives_the_transition_back(pos_vec, quat_vec, arc);
     }
 }
 
-fn relabelling_gives_the_transition_back(pos_vec: PosVecScale, quat_vec: QuatVecScale) {
+fn relabelling_gives_the_transition_back(
+    pos_vec: PosVecScale,
+    quat_vec: QuatVecScale,
+    arc: ArcChoice,
+) {
     let robot = robot();
     let config = EnvConfig {
         observation: ObservationGroups {
             pos_vec,
             quat_vec,
+            arc,
             ..ObservationGroups::default()
         },
         scenario: Scenario::CollisionProne,
@@ -46,13 +62,16 @@ fn relabelling_gives_the_transition_back(pos_vec: PosVecScale, quat_vec: QuatVec
     let mut curriculum = Curriculum::new(config.curriculum);
     curriculum.pos_tolerance_m = 0.3;
     curriculum.quat_tolerance = 1.2;
-    let mut env = DualArmEnv::new(Arc::clone(&robot), &config, 9, 0.5).unwrap();
+    // With the arc choice, tasks over the whole ranges (S = 1), where straight paths leave the
+    // limits.
+    let range = if arc == ArcChoice::Feasible { 1.0 } else { 0.5 };
+    let mut env = DualArmEnv::new(Arc::clone(&robot), &config, 9, range).unwrap();
     let spec = env.spec().clone();
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     let (mut checked, mut events, mut reached, mut at_goal) = (0, 0, 0, 0);
     for _ in 0..4_000 {
         if env.round_over() {
-            env.reset(0.5).unwrap();
+            env.reset(range).unwrap();
         }
         let sides = ArmSide::BOTH;
         let before = sides.map(|s| (env.observation(s).to_vec(), env.tool_pose(s), env.goal(s)));
