@@ -1,16 +1,20 @@
-//! SAC-v1 losses, gradients and one full update against
-//! the independent PyTorch reference (`tests/reference/sac_reference.py`, float64), on both backends.
+//! SAC-v1 losses, gradients and three consecutive full updates (every parameter and both Adam
+//! moments after each) against the independent PyTorch reference
+//! (`tests/reference/sac_reference.py`, float64), on both backends.
 //!
 //! Tolerance: |rust − reference| ≤ 1e-5 · |reference| + 1e-6 (the 1e-6 absolute floor covers
-//! values near zero, where f32 rounding of the Rust side dominates any relative measure).
+//! values near zero, where f32 rounding of the Rust side dominates any relative measure). Adam's
+//! second moment v is compared as √v, which has the gradient's units like m, so that the same
+//! floor means the same for both moments (v itself is ~1e-3·g², far below any floor).
 
 use burn::module::Param;
 use burn::nn::Linear;
 use burn::prelude::*;
 use dual_arm_sac::sac::losses::{BatchTensors, LossNetworks, alpha_loss_and_grad, sac_v1_losses};
+use dual_arm_sac::sac::scalar_adam::ScalarAdam;
 use dual_arm_sac::sac::{
-    Agent, AgentWeights, AlphaConfig, AlphaMode, Backend, LayerWeights, Mlp, NetworkShape,
-    PolicyNetwork, ReplayBatch, SacConfig, SoftQNetwork, ValueNetwork,
+    Agent, AgentWeights, AlphaConfig, AlphaMode, Backend, LayerWeights, Mlp, MlpAdam, Moments,
+    NetworkShape, PolicyNetwork, ReplayBatch, SacConfig, SoftQNetwork, UpdateStats, ValueNetwork,
 };
 use serde::Deserialize;
 
@@ -64,11 +68,47 @@ struct AllNets {
     v_target: Vec<Layer>,
 }
 
+/// Adam's moments of one parameter tensor (PyTorch's `exp_avg`, `exp_avg_sq`).
+#[derive(Deserialize)]
+struct MomentsRef {
+    m: Vec<f64>,
+    v: Vec<f64>,
+}
+
+#[derive(Deserialize)]
+struct LayerMoments {
+    weight: MomentsRef,
+    bias: MomentsRef,
+}
+
+#[derive(Deserialize)]
+struct ScalarMoments {
+    m: f64,
+    v: f64,
+}
+
+/// What one update measured (losses before its step).
+#[derive(Deserialize)]
+struct Stats {
+    v_loss: f64,
+    q1_loss: f64,
+    q2_loss: f64,
+    policy_loss: f64,
+    mean_q: f64,
+    entropy: f64,
+    alpha_loss: f64,
+    alpha: f64,
+}
+
+/// The state after one update.
 #[derive(Deserialize)]
 struct After {
-    #[serde(flatten)]
+    stats: Stats,
     nets: AllNets,
+    adam: Nets<LayerMoments>,
     log_alpha: f64,
+    /// Present when α is tuned.
+    alpha_adam: Option<ScalarMoments>,
 }
 
 #[derive(Deserialize)]
@@ -82,20 +122,25 @@ struct Case {
     q2_loss: f64,
     policy_loss: f64,
     log_prob: Vec<f64>,
-    mean_q: f64,
-    entropy: f64,
     alpha_loss: f64,
     alpha_grad: f64,
     grads: Nets<Grad>,
-    after_update: After,
+    /// After each consecutive update from `weights`, update t on `steps[t]`.
+    updates: Vec<After>,
+}
+
+/// One update's batch and noise ε.
+#[derive(Deserialize)]
+struct Step {
+    batch: ReplayBatch,
+    eps: Vec<f32>,
 }
 
 #[derive(Deserialize)]
 struct Fixture {
     config: FixtureConfig,
     weights: AllNets,
-    batch: ReplayBatch,
-    eps: Vec<f32>,
+    steps: Vec<Step>,
     cases: Vec<Case>,
 }
 
@@ -222,9 +267,10 @@ fn losses_and_gradients_match(backend: Backend) {
         let v_target = ValueNetwork {
             mlp: Mlp::from_weights(&layers(&f.weights.v_target), slope, &plain),
         };
-        let batch = BatchTensors::from_batch(&f.batch, cfg.obs_dim, cfg.action_dim, &plain);
+        let first = &f.steps[0];
+        let batch = BatchTensors::from_batch(&first.batch, cfg.obs_dim, cfg.action_dim, &plain);
         let eps = Tensor::<2>::from_data(
-            TensorData::new(f.eps.clone(), [f.batch.len, cfg.action_dim]),
+            TensorData::new(first.eps.clone(), [first.batch.len, cfg.action_dim]),
             &plain,
         );
         let nets = LossNetworks {
@@ -297,8 +343,60 @@ fn losses_log_prob_and_gradients_match_reference_on_ndarray() {
     losses_and_gradients_match(Backend::Ndarray);
 }
 
-fn one_update_matches(backend: Backend) {
+fn assert_moments_close(what: &str, rust: &Moments, reference: &MomentsRef) {
+    assert_all_close(&format!("{what} m"), &rust.m, &reference.m);
+    let sqrt = |v: &[f64]| v.iter().map(|x| x.sqrt()).collect::<Vec<_>>();
+    let rust_v: Vec<f64> = rust.v.iter().map(|&x| f64::from(x)).collect();
+    assert_eq!(rust_v.len(), reference.v.len(), "{what} v: length");
+    for (i, (r, e)) in sqrt(&rust_v).iter().zip(sqrt(&reference.v)).enumerate() {
+        assert_close(&format!("{what} √v[{i}]"), *r, e);
+    }
+}
+
+fn check_adam(what: &str, adam: &MlpAdam, steps: u64, expected: &[LayerMoments]) {
+    assert_eq!(adam.steps, steps, "{what}: Adam steps");
+    assert_eq!(adam.layers.len(), expected.len(), "{what}: layer count");
+    for (k, ([w, b], e)) in adam.layers.iter().zip(expected).enumerate() {
+        assert_moments_close(&format!("{what} layer {k} weight"), w, &e.weight);
+        assert_moments_close(&format!("{what} layer {k} bias"), b, &e.bias);
+    }
+}
+
+fn check_stats(what: &str, stats: &UpdateStats, expected: &Stats) {
+    for (name, rust, reference) in [
+        ("v_loss", stats.v_loss, expected.v_loss),
+        ("q1_loss", stats.q1_loss, expected.q1_loss),
+        ("q2_loss", stats.q2_loss, expected.q2_loss),
+        ("policy_loss", stats.policy_loss, expected.policy_loss),
+        ("mean_q", stats.mean_q, expected.mean_q),
+        ("entropy", stats.entropy, expected.entropy),
+        ("alpha_loss", stats.alpha_loss, expected.alpha_loss),
+        ("alpha", stats.alpha, expected.alpha),
+    ] {
+        assert_close(&format!("{what} {name}"), rust as f64, reference);
+    }
+}
+
+/// log α's Adam state, read back from a saved checkpoint (the agent keeps it private).
+fn alpha_adam(agent: &Agent, what: &str) -> ScalarAdam {
+    #[derive(Deserialize)]
+    struct Manifest {
+        alpha_adam: ScalarAdam,
+    }
+    let dir = std::env::temp_dir().join(format!(
+        "dual-arm-sac-reference-{}-{}",
+        std::process::id(),
+        what.replace(['/', ' '], "-")
+    ));
+    agent.save(&dir).unwrap();
+    let text = std::fs::read_to_string(dir.join("agent.json")).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    serde_json::from_str::<Manifest>(&text).unwrap().alpha_adam
+}
+
+fn consecutive_updates_match(backend: Backend) {
     let f = fixture();
+    let mut tuned_updates = 0;
     for case in &f.cases {
         let cfg = config(&f.config, case, backend);
         let weights = AgentWeights {
@@ -309,51 +407,79 @@ fn one_update_matches(backend: Backend) {
             v_target: layers(&f.weights.v_target),
         };
         let mut agent = Agent::from_weights(cfg, &weights).unwrap();
-        let stats = agent.update_on(&f.batch, &f.eps, 0).unwrap();
-        let name = format!("{backend:?}/{} update", case.name);
-        assert_close(&format!("{name} mean_q"), stats.mean_q as f64, case.mean_q);
-        assert_close(
-            &format!("{name} entropy"),
-            stats.entropy as f64,
-            case.entropy,
-        );
-        assert_close(
-            &format!("{name} alpha_loss"),
-            stats.alpha_loss as f64,
-            case.alpha_loss,
-        );
-        assert_close(
-            &format!("{name} log_alpha"),
-            agent.alpha().ln() as f64,
-            case.after_update.log_alpha,
-        );
-        let after = agent.weights();
-        let expected = &case.after_update.nets;
-        for (net, got, want) in [
-            ("policy", &after.policy, &expected.policy),
-            ("q1", &after.q1, &expected.q1),
-            ("q2", &after.q2, &expected.q2),
-            ("v", &after.v, &expected.v),
-            ("v_target", &after.v_target, &expected.v_target),
-        ] {
-            for (k, (g, w)) in got.iter().zip(want).enumerate() {
-                assert_all_close(
-                    &format!("{name} {net} layer {k} weight"),
-                    &g.weight,
-                    &w.weight,
-                );
-                assert_all_close(&format!("{name} {net} layer {k} bias"), &g.bias, &w.bias);
+        for (t, (step, expected)) in f.steps.iter().zip(&case.updates).enumerate() {
+            let stats = agent.update_on(&step.batch, &step.eps, 0).unwrap();
+            let name = format!("{backend:?}/{} update {}", case.name, t + 1);
+            assert_eq!(stats.updates, t as u64 + 1, "{name}");
+            check_stats(&name, &stats, &expected.stats);
+            assert_close(
+                &format!("{name} log_alpha"),
+                agent.alpha().ln() as f64,
+                expected.log_alpha,
+            );
+            let after = agent.weights();
+            let nets = &expected.nets;
+            for (net, got, want) in [
+                ("policy", &after.policy, &nets.policy),
+                ("q1", &after.q1, &nets.q1),
+                ("q2", &after.q2, &nets.q2),
+                ("v", &after.v, &nets.v),
+                ("v_target", &after.v_target, &nets.v_target),
+            ] {
+                assert_eq!(got.len(), want.len(), "{name} {net}: layer count");
+                for (k, (g, w)) in got.iter().zip(want).enumerate() {
+                    assert_all_close(
+                        &format!("{name} {net} layer {k} weight"),
+                        &g.weight,
+                        &w.weight,
+                    );
+                    assert_all_close(&format!("{name} {net} layer {k} bias"), &g.bias, &w.bias);
+                }
+            }
+            let opt = agent.optimizers();
+            let steps = t as u64 + 1;
+            let adam = &expected.adam;
+            check_adam(
+                &format!("{name} policy Adam"),
+                &opt.policy,
+                steps,
+                &adam.policy,
+            );
+            check_adam(&format!("{name} q1 Adam"), &opt.q1, steps, &adam.q1);
+            check_adam(&format!("{name} q2 Adam"), &opt.q2, steps, &adam.q2);
+            check_adam(&format!("{name} v Adam"), &opt.v, steps, &adam.v);
+            let alpha = alpha_adam(&agent, &name);
+            match &expected.alpha_adam {
+                Some(e) => {
+                    assert_eq!(alpha.steps, steps, "{name}: log α Adam steps");
+                    assert_close(&format!("{name} log α Adam m"), alpha.moment_1, e.m);
+                    assert_close(
+                        &format!("{name} log α Adam √v"),
+                        alpha.moment_2.sqrt(),
+                        e.v.sqrt(),
+                    );
+                }
+                None => assert_eq!(alpha.steps, 0, "{name}: fixed α has no Adam step"),
             }
         }
+        if case.alpha_mode == "tuned" {
+            tuned_updates = case.updates.len();
+        }
     }
+    // From zero moments one Adam step is lr·g/(|g| + ε) whatever β1, β2 and the bias correction
+    // are; only later steps see them.
+    assert!(
+        tuned_updates >= 3,
+        "{tuned_updates} consecutive updates in the fixture"
+    );
 }
 
 #[test]
-fn one_update_adam_and_polyak_match_reference_on_flex() {
-    one_update_matches(Backend::Flex);
+fn three_updates_adam_moments_and_polyak_match_reference_on_flex() {
+    consecutive_updates_match(Backend::Flex);
 }
 
 #[test]
-fn one_update_adam_and_polyak_match_reference_on_ndarray() {
-    one_update_matches(Backend::Ndarray);
+fn three_updates_adam_moments_and_polyak_match_reference_on_ndarray() {
+    consecutive_updates_match(Backend::Ndarray);
 }
