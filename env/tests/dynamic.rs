@@ -1,12 +1,13 @@
-//! `dynamic` mode: the rapier multibody with joint motors stays finite and tracks the IK joint
-//! targets, holds a static target under gravity, and its link poses match an independent FK.
+//! `dynamic` mode: the rapier multibody with joint motors stays finite and bounded under random
+//! actions, follows a feasible joint ramp without lag, holds a static target under gravity, and
+//! its link poses match an independent FK.
 
 use std::path::PathBuf;
 use std::sync::Arc;
 
 use dual_arm_env::config::{DynamicsConfig, EnvConfig, SimMode};
 use dual_arm_env::curriculum::Curriculum;
-use dual_arm_env::env::{DYNAMIC_TRACKING_BOUND_RAD, DualArmEnv};
+use dual_arm_env::env::DualArmEnv;
 use dual_arm_env::task::sample_joints;
 use dual_arm_env::world::RobotWorld;
 use dual_arm_env::{ArmSide, DualArmRobot};
@@ -68,9 +69,79 @@ fn dynamic_mode_stays_finite_and_tracks_the_ik_targets() {
     // The arms really moved (a tracking error of 0 from a frozen arm would prove nothing).
     assert!(moved_rad > 1e-3, "largest joint step {moved_rad} rad");
     assert!(worst > 0.0 && worst.is_finite());
+    // Random actions move each target by up to the largest step the safety layer passes, in a
+    // new direction every cycle: more acceleration than the motors' torque limit gives, so the
+    // arm may end a cycle about one such step behind. Two steps bound that and fail a servo
+    // that diverges or drops targets; how closely it follows a trajectory it can follow is
+    // `the_servo_follows_a_joint_ramp_within_a_quarter_of_one_cycles_step`.
+    let max_step_rad = config.max_joint_speed_rad_s * config.cycle_s
+        / config
+            .joint_speed_weights
+            .iter()
+            .copied()
+            .fold(f64::MAX, f64::min);
     assert!(
-        worst < DYNAMIC_TRACKING_BOUND_RAD,
-        "worst tracking error {worst} rad"
+        worst < 2.0 * max_step_rad,
+        "worst tracking error {worst} rad, two steps {}",
+        2.0 * max_step_rad
+    );
+}
+
+/// Joint speed of the ramp (rad/s): one cycle's step is 1.6 mrad.
+const RAMP_SPEED_RAD_S: f64 = 0.2;
+/// Cycles of the ramp, and the first one whose error is checked (0.24 s, the start transient
+/// gone).
+const RAMP_CYCLES: usize = 60;
+const RAMP_SETTLED_CYCLE: usize = 30;
+
+/// The servo's lag, from its specification. Each joint's error e = target − q obeys
+/// I·ë + d·ė + k·e = τ_c (gravity is fed forward exactly; the setpoint is interpolated at the
+/// 1 kHz servo rate with the target velocity fed forward), so on a ramp at speed v there is no
+/// steady-state lag: only the start transient (ė(0) = v) and τ_c, the velocity coupling torques.
+/// With k = 5000 N·m/rad, d = 150 N·m·s/rad and I ≤ 1.6 kg·m² (the shoulder, arm stretched), every
+/// root of I·s² + d·s + k decays at σ ≥ min(d/2I, k/d) = 33 s⁻¹ and |e(t)| ≤ v·t·e^(−σt): under
+/// 5e-5 rad at 0.24 s. τ_c ~ m·r²·v² ≈ 14 kg·(0.5 m)²·(3v)² ≈ 1.3 N·m gives under 3e-4 rad
+/// over k. The motors need d·v + k·|e| ≲ 60 N·m of their 200. So the error is under a quarter
+/// of one cycle's step v·cycle_s (0.4 mrad), while a servo running one cycle late is a whole
+/// step behind.
+#[test]
+fn the_servo_follows_a_joint_ramp_within_a_quarter_of_one_cycles_step() {
+    let robot = robot();
+    let config = EnvConfig::default();
+    let mut world = RobotWorld::new(&robot, &config.dynamics, config.cycle_s).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let step_rad = RAMP_SPEED_RAD_S * config.cycle_s;
+    let mut worst = 0.0f64;
+    for _ in 0..3 {
+        // Mid-range starts (S = 0.5) leave every limited joint more than the ramp's 0.1 rad.
+        let start = [
+            sample_joints(&robot.right, 0.5, &mut rng),
+            sample_joints(&robot.left, 0.5, &mut rng),
+        ];
+        let direction = [[0.0; 7]; 2]
+            .map(|arm: [f64; 7]| arm.map(|_| if rng.random_bool(0.5) { 1.0 } else { -1.0 }));
+        world.set_joints(&start[0], &start[1]);
+        // A frozen arm would end the whole ramp (0.1 rad) behind.
+        for cycle in 1..=RAMP_CYCLES {
+            let target: [[f64; 7]; 2] = std::array::from_fn(|i| {
+                std::array::from_fn(|k| start[i][k] + direction[i][k] * step_rad * cycle as f64)
+            });
+            let measured = world.track(&target[0], &target[1]).unwrap();
+            let measured = [measured.0, measured.1];
+            if cycle >= RAMP_SETTLED_CYCLE {
+                for i in 0..2 {
+                    worst = worst.max(max_abs_diff(&target[i], &measured[i]));
+                }
+            }
+        }
+    }
+    println!(
+        "ramp at {RAMP_SPEED_RAD_S} rad/s: worst error {worst:.3e} rad after {RAMP_SETTLED_CYCLE} cycles, step {step_rad:.3e} rad"
+    );
+    assert!(
+        worst < 0.25 * step_rad,
+        "worst ramp tracking error {worst} rad, a quarter step {}",
+        0.25 * step_rad
     );
 }
 
