@@ -6,9 +6,9 @@
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
+use crate::arm_state::target_joints_phi0;
 use crate::config::EnvConfig;
 use crate::curriculum::Curriculum;
-use crate::env::target_joints_phi0;
 use crate::kinematics::PoseGeometry;
 use crate::observation::{GoalInput, ObservationSpec};
 use crate::reward::{dense_reward, quat_distance};

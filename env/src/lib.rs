@@ -3,12 +3,14 @@
 //! arrays and the crate's own structs.
 
 pub mod alloc_count;
+pub mod arm_state;
 pub mod capsule;
 pub mod collision;
 pub mod config;
 pub mod config_file;
 pub mod curriculum;
 pub mod env;
+pub mod error;
 pub mod hindsight;
 pub mod ik;
 pub mod kinematics;
@@ -18,6 +20,9 @@ pub mod planners;
 pub mod report;
 pub mod reward;
 pub mod robot;
+pub mod safety;
+pub mod snapshot;
+pub mod step_result;
 pub mod task;
 pub mod vec_env;
 pub mod world;

@@ -346,8 +346,8 @@ impl Planner for RrtConnect {
             .filter(|&i| !env.reached(if i < 7 { ArmSide::Right } else { ArmSide::Left }))
             .map(|i| (self.cursor[i] - current[i]).abs())
             .fold(0.0, f64::max);
-        // Kinematic mode has no lag; in dynamic mode the measured joints trail the setpoint by
-        // up to ~1.5 steps (`DYNAMIC_TRACKING_BOUND_RAD`), and after a hold the cursor waits.
+        // Kinematic mode has no lag; in dynamic mode the measured joints trail a jumping
+        // setpoint by about one step (`env/tests/dynamic.rs`), and after a hold the cursor waits.
         if lag <= 2.0 * max_step {
             // Advance the cursor by one cycle's L∞ budget along the waypoints.
             let mut budget = max_step;
