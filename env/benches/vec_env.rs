@@ -1,7 +1,10 @@
 //! Criterion bench `vec_env/4`: four environments stepped together with random actions, on a
 //! rayon pool of 1 and of 2 threads (the ratio is the parallel speed-up), in kinematic mode with
 //! rayon forced on (`parallel = "always"`) and with the default (`auto`: a plain loop there), and
-//! in dynamic mode (rayon); beside `sequential/4`: four kinematic envs stepped by hand.
+//! in dynamic mode (rayon); beside `sequential/4`: four kinematic envs stepped by hand. The
+//! kinematic `auto` and `sequential` runs are made twice: with the code's defaults and with
+//! `configs/default.toml`'s env (what ships: sliding, the arm-angle search, the feasible arc),
+//! both with 250-cycle rounds.
 
 use std::hint::black_box;
 use std::path::Path;
@@ -10,6 +13,7 @@ use std::sync::Arc;
 use criterion::{Criterion, criterion_group, criterion_main};
 use dual_arm_env::DualArmRobot;
 use dual_arm_env::config::{EnvConfig, Parallelism, SimMode};
+use dual_arm_env::config_file::ConfigFile;
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::DualArmEnv;
 use dual_arm_env::vec_env::VecEnv;
@@ -81,26 +85,47 @@ fn vec_env(c: &mut Criterion) {
             })
         });
     }
-    let config = EnvConfig {
-        max_steps: 250,
-        ..EnvConfig::default()
-    };
-    let curriculum = Curriculum::new(config.curriculum);
-    let mut envs: Vec<DualArmEnv> = (0..4)
-        .map(|i| DualArmEnv::new(Arc::clone(&robot), &config, i, 0.5).expect("env builds"))
-        .collect();
-    let mut i = 0;
-    group.bench_function("sequential/4", |b| {
-        b.iter(|| {
-            i = (i + 1) & 255;
-            for (env, a) in envs.iter_mut().zip(&actions[i]) {
-                let r = env.step(black_box(a), &curriculum).expect("step runs");
-                if r.round_ended {
-                    env.reset(0.5).expect("task samples");
+    let (shipped, _) =
+        ConfigFile::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/default.toml"))
+            .expect("default.toml loads");
+    for (suffix, env) in [("", EnvConfig::default()), ("-default-toml", shipped.env)] {
+        let config = EnvConfig {
+            max_steps: 250,
+            num_envs: 4,
+            ..env
+        };
+        if !suffix.is_empty() {
+            let mut venv = VecEnv::new(Arc::clone(&robot), &config, 4).expect("envs build");
+            assert!(
+                !venv.is_parallel(),
+                "kinematic `auto` steps in a plain loop"
+            );
+            let mut i = 0;
+            group.bench_function(format!("4/auto{suffix}"), |b| {
+                b.iter(|| {
+                    i = (i + 1) & 255;
+                    let results = venv.step(black_box(&actions[i])).expect("step runs");
+                    black_box(results.len())
+                })
+            });
+        }
+        let curriculum = Curriculum::new(config.curriculum);
+        let mut envs: Vec<DualArmEnv> = (0..4)
+            .map(|i| DualArmEnv::new(Arc::clone(&robot), &config, i, 0.5).expect("env builds"))
+            .collect();
+        let mut i = 0;
+        group.bench_function(format!("sequential/4{suffix}"), |b| {
+            b.iter(|| {
+                i = (i + 1) & 255;
+                for (env, a) in envs.iter_mut().zip(&actions[i]) {
+                    let r = env.step(black_box(a), &curriculum).expect("step runs");
+                    if r.round_ended {
+                        env.reset(0.5).expect("task samples");
+                    }
                 }
-            }
-        })
-    });
+            })
+        });
+    }
     group.finish();
 }
 

@@ -87,6 +87,129 @@ impl PoseGeometry {
     }
 }
 
+/// Thresholds that decide `margin_rad ≥ m` from cosines, without the three `acos` of
+/// [`PoseGeometry::margin_rad`] ([`PoseGeometry::keeps_margin`]): for one set of limits and one m.
+#[derive(Clone, Copy, Debug)]
+pub struct MarginTest {
+    margin_rad: f64,
+    /// Joint 4: |θ4| = acos(cos4) keeps the margin on either sign's interval, as cosine ranges
+    /// `[lo, hi]` (empty where lo > hi); `None` for a continuous joint.
+    elbow: Option<[[f64; 2]; 2]>,
+    /// Joint 6: |γ − β| ≤ bound − m, as cos(γ − β) ≥ this; `None` for a continuous joint.
+    wrist_cos: Option<f64>,
+}
+
+/// How far (in cosine) a value must be from a threshold for the fast test to decide; closer,
+/// [`PoseGeometry::margin_rad`] decides. The cosines are exact to ~1e-8 (sin = √(1 − cos²) near
+/// cos = ±1), so 1e-6 is a wide safety band and only ~1e-6 of the poses fall inside it.
+const COS_BAND: f64 = 1e-6;
+
+impl MarginTest {
+    /// The thresholds of `margin_rad ≥ margin_rad` for `limits`.
+    pub fn new(limits: &JointLimits, margin_rad: f64) -> Self {
+        // acos(c) ∈ [a, b] ⇔ c ∈ [cos b, cos a], with [a, b] clipped to acos's range [0, π].
+        let cos_range = |a: f64, b: f64| {
+            let (a, b) = (a.max(0.0), b.min(PI));
+            if a > b {
+                [1.0, -1.0]
+            } else {
+                [b.cos(), a.cos()]
+            }
+        };
+        let elbow = (!limits.continuous[ELBOW]).then(|| {
+            let (lo, hi) = (limits.lower_rad[ELBOW], limits.upper_rad[ELBOW]);
+            // inside(q) = min(q − lo, hi − q) ≥ m for q = |θ4| or q = −|θ4|.
+            [
+                cos_range(lo + margin_rad, hi - margin_rad),
+                cos_range(-(hi - margin_rad), -(lo + margin_rad)),
+            ]
+        });
+        let wrist_cos = (!limits.continuous[WRIST]).then(|| {
+            let bound = limits.lower_rad[WRIST]
+                .abs()
+                .max(limits.upper_rad[WRIST].abs());
+            let c = bound - margin_rad;
+            // |γ − β| ∈ [0, π]: a negative c is never met, c ≥ π always.
+            if c < 0.0 {
+                2.0
+            } else if c >= PI {
+                -2.0
+            } else {
+                c.cos()
+            }
+        });
+        Self {
+            margin_rad,
+            elbow,
+            wrist_cos,
+        }
+    }
+}
+
+/// Whether `x` lies in `[lo, hi]`, when it is farther than [`COS_BAND`] from both ends.
+fn clearly_in(x: f64, [lo, hi]: [f64; 2]) -> Option<bool> {
+    if lo > hi || x < lo - COS_BAND || x > hi + COS_BAND {
+        Some(false)
+    } else if x > lo + COS_BAND && x < hi - COS_BAND {
+        Some(true)
+    } else {
+        None
+    }
+}
+
+impl PoseGeometry {
+    /// `margin_rad(position, quat, limits) ≥ test`'s margin (a NaN margin counts as kept), decided
+    /// from cosines where they are clear of the thresholds and by [`Self::margin_rad`] where not:
+    /// the same answer, a third of the cost (no `acos`).
+    pub fn keeps_margin(
+        &self,
+        position: &Point3<f64>,
+        quat: &[f64; 4],
+        limits: &JointLimits,
+        test: &MarginTest,
+    ) -> bool {
+        let exact = || !(self.margin_rad(position, quat, limits) < test.margin_rad);
+        let r =
+            UnitQuaternion::from_quaternion(Quaternion::new(quat[0], quat[1], quat[2], quat[3]));
+        let wrist = position + r * self.wrist_in_tool;
+        let axis = wrist - self.shoulder;
+        let d = axis.norm();
+        let (l1, l2) = (self.upper_arm_m, self.forearm_m);
+        let cos4 = (d * d - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
+        if !(cos4.abs() < 1.0 - COS_BAND) {
+            // Out of (or at the edge of) the elbow's reach, or NaN.
+            return exact();
+        }
+        if let Some([first, second]) = test.elbow {
+            match (clearly_in(cos4, first), clearly_in(cos4, second)) {
+                (Some(true), _) | (_, Some(true)) => {}
+                (Some(false), Some(false)) => return false,
+                _ => return exact(),
+            }
+        }
+        let Some(threshold) = test.wrist_cos else {
+            return true;
+        };
+        // cos(γ − β) = cos γ cos β + sin γ sin β, both angles in [0, π].
+        let cos_beta = ((l2 * l2 + d * d - l1 * l1) / (2.0 * l2 * d)).clamp(-1.0, 1.0);
+        let end_link = position - wrist;
+        let norms = end_link.norm() * d;
+        if !(norms > 0.0) {
+            return exact();
+        }
+        let cos_gamma = (end_link.dot(&axis) / norms).clamp(-1.0, 1.0);
+        let sin = |c: f64| (1.0 - c * c).max(0.0).sqrt();
+        let cos_diff = cos_gamma * cos_beta + sin(cos_gamma) * sin(cos_beta);
+        if cos_diff > threshold + COS_BAND {
+            true
+        } else if cos_diff < threshold - COS_BAND {
+            false
+        } else {
+            exact()
+        }
+    }
+}
+
 /// Forward kinematics of one arm at one configuration (world frame).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ArmFk {
@@ -157,5 +280,46 @@ impl ArmModel {
         let mut frame = parent * self.joint_origins[k];
         frame.rotation *= self.joint_rotation(k, q_rad);
         frame
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The cosine test answers as `margin_rad ≥ m` on random poses (in and out of reach), for
+    /// margins from negative to beyond either joint's range.
+    #[test]
+    fn keeps_margin_answers_as_margin_rad() {
+        let geometry = PoseGeometry {
+            shoulder: Point3::new(0.1, -0.25, 1.0),
+            wrist_in_tool: Vector3::new(0.0, 0.02, -0.12),
+            upper_arm_m: 0.35,
+            forearm_m: 0.3,
+        };
+        let deg = PI / 180.0;
+        let limits = JointLimits {
+            lower_rad: [-PI, -30.0 * deg, -PI, 5.0 * deg, -PI, -130.0 * deg, -PI],
+            upper_rad: [PI, 210.0 * deg, PI, 175.0 * deg, PI, 130.0 * deg, PI],
+            continuous: [true, false, true, false, true, false, true],
+        };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut counts = [0usize; 2];
+        for margin in [-0.5, 0.0, 5.0 * deg, 0.5, 1.6, 2.5] {
+            let test = MarginTest::new(&limits, margin);
+            for _ in 0..100_000 {
+                let p = geometry.shoulder + Vector3::from_fn(|_, _| rng.random_range(-0.8..0.8));
+                let q: [f64; 4] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+                let expected = geometry.margin_rad(&p, &q, &limits) >= margin;
+                assert_eq!(
+                    geometry.keeps_margin(&p, &q, &limits, &test),
+                    expected,
+                    "{p:?} {q:?} margin {margin}"
+                );
+                counts[usize::from(expected)] += 1;
+            }
+        }
+        assert!(counts[0] > 50_000 && counts[1] > 50_000, "{counts:?}");
     }
 }

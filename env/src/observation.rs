@@ -12,7 +12,7 @@ use crate::config::{
     ArcChoice, ObservationGroups, POS_VEC_SOFTENING_M, PosVecScale, QUAT_VEC_SOFTENING,
     QuatVecScale,
 };
-use crate::kinematics::PoseGeometry;
+use crate::kinematics::{MarginTest, PoseGeometry};
 use crate::robot::JointLimits;
 
 /// The full observation length of Table 3.
@@ -134,18 +134,19 @@ pub const ARC_PATH_SAMPLES: usize = 32;
 /// session 15).
 pub const ARC_MARGIN_RAD: f64 = 5.0 * std::f64::consts::PI / 180.0;
 
-/// The smallest [`PoseGeometry::margin_rad`] along the straight path from the tool to the target —
-/// position linear, orientation slerped along the arc through `q_end` (±q_tar) — at
-/// [`ARC_PATH_SAMPLES`] points after the current pose.
-fn straight_path_margin(g: &GoalInput, q_end: &[f64; 4]) -> f64 {
-    (1..=ARC_PATH_SAMPLES)
-        .map(|k| {
-            let t = k as f64 / ARC_PATH_SAMPLES as f64;
-            let p = g.tool_position + (g.target_position - g.tool_position) * t;
-            g.geometry
-                .margin_rad(&p, &slerp_along(&g.tool_quat, q_end, t), g.limits)
-        })
-        .fold(f64::INFINITY, f64::min)
+/// Whether the straight path from the tool to the target — position linear, orientation slerped
+/// along the arc through `q_end` (±q_tar) — keeps [`ARC_MARGIN_RAD`] of [`PoseGeometry::margin_rad`]
+/// at all [`ARC_PATH_SAMPLES`] points after the current pose. It stops at the first point that
+/// does not (a NaN margin counts as kept, as `f64::min` skips it).
+fn straight_path_keeps_margin(g: &GoalInput, q_end: &[f64; 4]) -> bool {
+    let slerp = Slerp::new(&g.tool_quat, q_end);
+    let test = MarginTest::new(g.limits, ARC_MARGIN_RAD);
+    let d = g.target_position - g.tool_position;
+    (1..=ARC_PATH_SAMPLES).all(|k| {
+        let t = k as f64 / ARC_PATH_SAMPLES as f64;
+        let p = g.tool_position + d * t;
+        g.geometry.keeps_margin(&p, &slerp.at(t), g.limits, &test)
+    })
 }
 
 /// The first slerp steps of the arc that quat_vec follows and of the other one (quat_rev): the
@@ -162,9 +163,7 @@ fn arc_steps(g: &GoalInput, groups: &ObservationGroups) -> ([f64; 4], [f64; 4]) 
             (neg, g.target_quat)
         };
         // The long arc only where its path keeps the margin the short arc's does not.
-        if straight_path_margin(g, &short_end) < ARC_MARGIN_RAD
-            && straight_path_margin(g, &long_end) >= ARC_MARGIN_RAD
-        {
+        if !straight_path_keeps_margin(g, &short_end) && straight_path_keeps_margin(g, &long_end) {
             return (long, short);
         }
     }
@@ -227,24 +226,45 @@ fn dot4(a: &[f64; 4], b: &[f64; 4]) -> f64 {
 /// Slerp from `q0` toward `q1` by fraction `t`, along the arc through `q1` as given (no sign
 /// flip: pass `q1` or `−q1` to choose the short or the long arc).
 pub fn slerp_along(q0: &[f64; 4], q1: &[f64; 4], t: f64) -> [f64; 4] {
-    let cos_omega = dot4(q0, q1).clamp(-1.0, 1.0);
-    let omega = cos_omega.acos();
-    let sin_omega = omega.sin();
-    let (w0, w1) = if sin_omega.abs() < 1e-9 {
-        // q1 = ±q0 along this arc: no direction to move (or a half-turn with no unique path).
-        (1.0 - t, t)
-    } else {
-        (
-            ((1.0 - t) * omega).sin() / sin_omega,
-            (t * omega).sin() / sin_omega,
-        )
-    };
-    let mut out = [0.0; 4];
-    for i in 0..4 {
-        out[i] = w0 * q0[i] + w1 * q1[i];
+    Slerp::new(q0, q1).at(t)
+}
+
+/// A slerp's parts that do not depend on the fraction, for many points along one arc.
+struct Slerp {
+    q0: [f64; 4],
+    q1: [f64; 4],
+    omega: f64,
+    sin_omega: f64,
+}
+
+impl Slerp {
+    fn new(q0: &[f64; 4], q1: &[f64; 4]) -> Self {
+        let omega = dot4(q0, q1).clamp(-1.0, 1.0).acos();
+        Self {
+            q0: *q0,
+            q1: *q1,
+            omega,
+            sin_omega: omega.sin(),
+        }
     }
-    let n = dot4(&out, &out).sqrt();
-    if n > 0.0 { out.map(|c| c / n) } else { *q0 }
+
+    fn at(&self, t: f64) -> [f64; 4] {
+        let (w0, w1) = if self.sin_omega.abs() < 1e-9 {
+            // q1 = ±q0 along this arc: no direction to move (or a half-turn with no unique path).
+            (1.0 - t, t)
+        } else {
+            (
+                ((1.0 - t) * self.omega).sin() / self.sin_omega,
+                (t * self.omega).sin() / self.sin_omega,
+            )
+        };
+        let mut out = [0.0; 4];
+        for i in 0..4 {
+            out[i] = w0 * self.q0[i] + w1 * self.q1[i];
+        }
+        let n = dot4(&out, &out).sqrt();
+        if n > 0.0 { out.map(|c| c / n) } else { self.q0 }
+    }
 }
 
 /// The first short-arc and long-arc slerp steps from `q` toward `q_tar` (eqs. 12–13).
@@ -557,6 +577,85 @@ mod tests {
         assert!(
             (q_rev[0] - a2.cos()).abs() < 1e-12 && (q_rev[3] + a2.sin()).abs() < 1e-12,
             "{q_rev:?}"
+        );
+    }
+
+    /// The arc rule as it was first written (every sample's margin, then their minimum; slerp
+    /// recomputed from scratch per sample) decides as the early-exit version does.
+    #[test]
+    fn the_early_exit_arc_test_decides_as_the_minimum_over_all_samples() {
+        use rand::{Rng, SeedableRng};
+        fn slerp_from_scratch(q0: &[f64; 4], q1: &[f64; 4], t: f64) -> [f64; 4] {
+            let omega = dot4(q0, q1).clamp(-1.0, 1.0).acos();
+            let (w0, w1) = if omega.sin().abs() < 1e-9 {
+                (1.0 - t, t)
+            } else {
+                (
+                    ((1.0 - t) * omega).sin() / omega.sin(),
+                    (t * omega).sin() / omega.sin(),
+                )
+            };
+            let out: [f64; 4] = std::array::from_fn(|i| w0 * q0[i] + w1 * q1[i]);
+            let n = dot4(&out, &out).sqrt();
+            if n > 0.0 { out.map(|c| c / n) } else { *q0 }
+        }
+        let geometry = PoseGeometry {
+            shoulder: Point3::new(0.0, -0.25, 1.0),
+            wrist_in_tool: Vector3::new(0.0, 0.0, -0.12),
+            upper_arm_m: 0.35,
+            forearm_m: 0.3,
+        };
+        use std::f64::consts::PI;
+        let deg = PI / 180.0;
+        let limits = JointLimits {
+            lower_rad: [-PI, -30.0 * deg, -PI, 5.0 * deg, -PI, -130.0 * deg, -PI],
+            upper_rad: [PI, 210.0 * deg, PI, 175.0 * deg, PI, 130.0 * deg, PI],
+            continuous: [true, false, true, false, true, false, true],
+        };
+        let theta = [0.0; 7];
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let quat = |rng: &mut rand_chacha::ChaCha8Rng| {
+            let q: [f64; 4] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+            let n = dot4(&q, &q).sqrt();
+            q.map(|c| c / n)
+        };
+        let (mut kept, mut not_kept) = (0, 0);
+        for _ in 0..20_000 {
+            let point = |rng: &mut rand_chacha::ChaCha8Rng| {
+                geometry.shoulder + Vector3::from_fn(|_, _| rng.random_range(-0.6..0.6))
+            };
+            let g = GoalInput {
+                shoulder: geometry.shoulder,
+                box_half_size_m: 0.8,
+                tool_position: point(&mut rng),
+                tool_quat: quat(&mut rng),
+                target_position: point(&mut rng),
+                target_quat: quat(&mut rng),
+                target_joints_rad: &theta,
+                limits: &limits,
+                geometry: &geometry,
+            };
+            for q_end in [g.target_quat, g.target_quat.map(|c| -c)] {
+                let minimum = (1..=ARC_PATH_SAMPLES)
+                    .map(|k| {
+                        let t = k as f64 / ARC_PATH_SAMPLES as f64;
+                        let p = g.tool_position + (g.target_position - g.tool_position) * t;
+                        geometry.margin_rad(
+                            &p,
+                            &slerp_from_scratch(&g.tool_quat, &q_end, t),
+                            &limits,
+                        )
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                let keeps = straight_path_keeps_margin(&g, &q_end);
+                assert_eq!(keeps, minimum >= ARC_MARGIN_RAD, "{g:?} {q_end:?}");
+                if keeps { kept += 1 } else { not_kept += 1 }
+            }
+        }
+        // Both answers were tested often.
+        assert!(
+            kept > 2_000 && not_kept > 2_000,
+            "{kept} kept, {not_kept} not"
         );
     }
 }

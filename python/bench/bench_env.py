@@ -1,6 +1,7 @@
 """Steps per second of the Python faces, beside the Rust bench `vec_env/4/auto` (criterion,
-`cargo bench -p dual-arm-env --bench vec_env`), on the same settings: the shipped robot, the
-env code defaults, kinematic mode, 250-cycle rounds, random actions, one thread.
+`cargo bench -p dual-arm-env --bench vec_env`), on the same settings: the shipped robot,
+kinematic mode, 250-cycle rounds, random actions, one thread; each path twice, with the env code
+defaults and with `configs/default.toml`'s env (what ships).
 
     python python/bench/bench_env.py            # prints one line per path
 
@@ -23,9 +24,10 @@ import dual_arm_env
 REPO = Path(__file__).resolve().parents[2]
 
 
-def config_file() -> str:
-    # The Rust bench's EnvConfig: code defaults but max_steps = 250.
-    text = f'[robot]\nrole_map = "{REPO / "models" / "dual_arm.toml"}"\n\n[env]\nmax_steps = 250\nnum_envs = 4\n'
+def config_file(shipped: bool) -> str:
+    # The Rust bench's EnvConfigs: code defaults (or default.toml's) but max_steps = 250.
+    base = f'extends = "{REPO / "configs" / "default.toml"}"\n' if shipped else ""
+    text = f'{base}[robot]\nrole_map = "{REPO / "models" / "dual_arm.toml"}"\n\n[env]\nmax_steps = 250\nnum_envs = 4\n'
     f = tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False)
     f.write(text)
     f.close()
@@ -44,7 +46,13 @@ def timed(step, n: int, repeats: int = 5) -> float:
 
 
 def main() -> int:
-    path = config_file()
+    for shipped in (False, True):
+        print("default.toml's env:" if shipped else "env code defaults:")
+        bench(config_file(shipped))
+    return 0
+
+
+def bench(path: str) -> None:
     rng = np.random.default_rng(4)
     try:
         vec = dual_arm_env.VecEnv(4, path, seed=4)
@@ -76,7 +84,6 @@ def main() -> int:
         print(f"parallel_env.step (PettingZoo dicts): {t * 1e6:.2f} µs per call, {1 / t:,.0f} steps/s")
     finally:
         os.unlink(path)
-    return 0
 
 
 if __name__ == "__main__":
