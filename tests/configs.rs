@@ -1,9 +1,11 @@
 //! Every shipped config parses and validates; broken configs fail with the file and key named.
 
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use dual_arm_env::DualArmRobot;
+use dual_arm_env::observation::ObservationSpec;
 use dual_arm_sac::train::TrainConfig;
 
 fn root() -> PathBuf {
@@ -29,9 +31,85 @@ fn every_file_in_configs_parses_validates_and_loads_its_robot() {
     );
 }
 
+/// A resolved config as `dotted.key -> value` (tables flattened; arrays and scalars as values).
+fn flatten(config: &TrainConfig) -> BTreeMap<String, toml::Value> {
+    fn walk(prefix: &str, value: toml::Value, out: &mut BTreeMap<String, toml::Value>) {
+        match value {
+            toml::Value::Table(table) => {
+                for (k, v) in table {
+                    let key = if prefix.is_empty() {
+                        k
+                    } else {
+                        format!("{prefix}.{k}")
+                    };
+                    walk(&key, v, out);
+                }
+            }
+            other => {
+                out.insert(prefix.to_string(), other);
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    walk("", toml::Value::try_from(config).unwrap(), &mut out);
+    out
+}
+
+/// The keys a config's `# changes: a, b` header names.
+fn header_changes(text: &str, path: &Path) -> BTreeSet<String> {
+    let line = text
+        .lines()
+        .take_while(|l| l.starts_with('#'))
+        .find_map(|l| l.strip_prefix("# changes:"))
+        .unwrap_or_else(|| panic!("{}: no `# changes:` line in its header", path.display()));
+    line.split(',').map(|k| k.trim().to_string()).collect()
+}
+
 #[test]
-fn the_ablation_configs_switch_exactly_one_thing_off() {
+fn every_config_differs_from_default_toml_in_exactly_the_keys_its_header_names() {
     let default = TrainConfig::load(&root().join("configs/default.toml")).unwrap();
+    let default_keys = flatten(&default);
+    let mut ablations = 0;
+    for entry in std::fs::read_dir(root().join("configs")).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        if !name.ends_with(".toml") || name == "default.toml" {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(
+            text.contains("extends = \"default.toml\""),
+            "{name} extends default.toml"
+        );
+        let config = TrainConfig::load(&path).unwrap();
+        // sac.obs_dim follows from the observation groups (checked here, not named in headers).
+        assert_eq!(
+            config.sac.obs_dim,
+            ObservationSpec::new(config.env.observation).dim(),
+            "{name}"
+        );
+        let keys = flatten(&config);
+        let union: BTreeSet<&String> = keys.keys().chain(default_keys.keys()).collect();
+        let differing: BTreeSet<String> = union
+            .into_iter()
+            .filter(|k| k.as_str() != "sac.obs_dim" && keys.get(*k) != default_keys.get(*k))
+            .cloned()
+            .collect();
+        assert_eq!(
+            differing,
+            header_changes(&text, &path),
+            "{name}: the keys that differ from default.toml (left) and those its header names (right)"
+        );
+        if name.starts_with("ablation-") {
+            ablations += 1;
+            assert_eq!(differing.len(), 1, "{name} changes one key: {differing:?}");
+        }
+    }
+    assert_eq!(ablations, 5, "Table 8's five ablations");
+}
+
+#[test]
+fn the_ablations_switch_off_the_groups_table_8_names() {
     for (name, dim) in [
         ("no-jinfo", 42),
         ("no-rlim", 54),
@@ -41,16 +119,43 @@ fn the_ablation_configs_switch_exactly_one_thing_off() {
     ] {
         let c = TrainConfig::load(&root().join(format!("configs/ablation-{name}.toml"))).unwrap();
         assert_eq!(c.sac.obs_dim, dim, "{name}");
-        let mut normalised = c.clone();
-        normalised.env.observation = default.env.observation;
-        normalised.env.reward = default.env.reward;
-        normalised.sac.obs_dim = default.sac.obs_dim;
-        assert_eq!(
-            normalised, default,
-            "{name} differs from default.toml in more than its switch"
-        );
-        assert_ne!(c, default);
     }
+}
+
+#[test]
+fn extends_merges_tables_key_by_key_and_a_base_role_map_stays_the_base_s() {
+    let dir = std::env::temp_dir().join(format!("dual-arm-sac-extends-{}", std::process::id()));
+    let default = root().join("configs/default.toml");
+    // In another folder: the base's relative role map must still name the base's robot.
+    let child = write(
+        &dir,
+        "child.toml",
+        &format!(
+            "extends = \"{}\"\n[sac]\npolicy = {{ hidden_width = 64 }}\n[train]\nseed = 3\n",
+            default.display()
+        ),
+    );
+    let grandchild = write(
+        &dir,
+        "grandchild.toml",
+        "extends = \"child.toml\"\n[env.observation]\nr_lim = false\n",
+    );
+    let base = TrainConfig::load(&default).unwrap();
+    assert!(TrainConfig::load(&child).unwrap().env.observation.r_lim);
+    let c = TrainConfig::load(&grandchild).unwrap();
+    assert_eq!(c.robot.role_map, base.robot.role_map);
+    assert_eq!(c.sac.policy.hidden_width, 64);
+    assert_eq!(c.sac.policy.hidden_layers, base.sac.policy.hidden_layers);
+    assert_eq!(c.train.seed, 3);
+    assert!(!c.env.observation.r_lim);
+    assert_eq!(c.sac.obs_dim, 54);
+    assert_eq!(c.train.total_steps, base.train.total_steps);
+    // A cycle is an error naming `extends`, not a stack overflow.
+    let a = write(&dir, "a.toml", "extends = \"b.toml\"\n");
+    write(&dir, "b.toml", "extends = \"a.toml\"\n");
+    let e = TrainConfig::load(&a).unwrap_err().to_string();
+    assert!(e.contains("extends") && e.contains("a cycle"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
@@ -78,11 +183,12 @@ fn train_bin(config: &Path) -> (i32, String) {
 #[test]
 fn broken_configs_fail_naming_the_file_and_the_key() {
     let dir = std::env::temp_dir().join(format!("dual-arm-sac-configs-{}", std::process::id()));
+    // smoke.toml written elsewhere, extending default.toml by its absolute path.
     let smoke = std::fs::read_to_string(root().join("configs/smoke.toml")).unwrap();
-    let role_map = root().join("models/dual_arm_iiwa.toml");
+    let default = root().join("configs/default.toml");
     let smoke = smoke.replace(
-        "../models/dual_arm_iiwa.toml",
-        &role_map.display().to_string(),
+        "extends = \"default.toml\"",
+        &format!("extends = \"{}\"", default.display()),
     );
     let cases = [
         (
@@ -97,7 +203,7 @@ fn broken_configs_fail_naming_the_file_and_the_key() {
         ),
         (
             "out-of-range.toml",
-            smoke.replace("update_every = 2", "update_every = 0"),
+            smoke.replace("[train]", "[train]\nupdate_every = 0"),
             "train.update_every",
         ),
         (
@@ -138,13 +244,26 @@ fn broken_configs_fail_naming_the_file_and_the_key() {
         ),
         (
             "missing-urdf.toml",
-            smoke.replace(&role_map.display().to_string(), "/nonexistent/robot.toml"),
+            format!("{smoke}\n[robot]\nrole_map = \"/nonexistent/robot.toml\"\n"),
             "role_map",
         ),
         (
             "obs-mismatch.toml",
-            smoke.replace("[sac]", "[env.observation]\nr_lim = false\n\n[sac]"),
+            smoke.replace(
+                "[sac]",
+                "[env.observation]\nr_lim = false\n\n[sac]\nobs_dim = 55",
+            ),
             "sac.obs_dim",
+        ),
+        (
+            "extends-missing.toml",
+            smoke.replace(&default.display().to_string(), "no-such-base.toml"),
+            "no-such-base.toml",
+        ),
+        (
+            "extends-not-a-string.toml",
+            smoke.replace(&format!("\"{}\"", default.display()), "3"),
+            "extends",
         ),
     ];
     for (name, text, key) in cases {

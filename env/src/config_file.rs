@@ -2,6 +2,10 @@
 //! parsed strictly, validated, the role map resolved against the file's folder and loaded once so
 //! that a bad robot fails here, naming the file. The one loader behind `train`, `evaluate`,
 //! `export` and the Python package; `[sac]` and `[train]` belong to the learner, which checks them.
+//!
+//! A config may build on another: `extends = "default.toml"` (relative to the file) takes every
+//! key of that file and changes only what this one writes; tables merge key by key, any other
+//! value replaces the base's. [`resolve_extends`] is the one place that does it.
 
 use std::path::{Path, PathBuf};
 
@@ -35,6 +39,14 @@ pub enum ConfigFileError {
         /// The file.
         path: PathBuf,
         /// Names the key and value.
+        message: String,
+    },
+    /// `extends` names a file that does not resolve (missing, unreadable, not TOML, or a cycle).
+    #[error("config {path}: extends: {message}")]
+    Extends {
+        /// The config file.
+        path: PathBuf,
+        /// What went wrong, naming the base file.
         message: String,
     },
     /// The role map the config names does not load.
@@ -91,7 +103,7 @@ impl ConfigFile {
 
     /// As [`Self::load`], from text that came from `path`.
     pub fn from_toml_str(text: &str, path: &Path) -> Result<(Self, DualArmRobot), ConfigFileError> {
-        let mut file: Self = toml::from_str(text).map_err(|e| ConfigFileError::parse(path, &e))?;
+        let (mut file, _): (Self, _) = deserialize(text, path)?;
         let (robot_config, robot) = check_robot_and_env(file.robot, &file.env, path)?;
         file.robot = robot_config;
         Ok((file, robot))
@@ -104,6 +116,93 @@ pub fn read(path: &Path) -> Result<String, ConfigFileError> {
         path: path.to_path_buf(),
         source,
     })
+}
+
+/// The top-level key naming the file a config builds on.
+pub const EXTENDS_KEY: &str = "extends";
+
+/// The config text that came from `path`, `extends` resolved, as `T`; also the resolved table
+/// (to tell which keys were written). A file without `extends` is parsed from its own text, so
+/// that errors give its line and column.
+pub fn deserialize<T: serde::de::DeserializeOwned>(
+    text: &str,
+    path: &Path,
+) -> Result<(T, toml::Table), ConfigFileError> {
+    let table = resolve_extends(text, path)?;
+    let parsed = if text
+        .parse::<toml::Table>()
+        .is_ok_and(|t| !t.contains_key(EXTENDS_KEY))
+    {
+        toml::from_str(text)
+    } else {
+        table.clone().try_into()
+    };
+    Ok((parsed.map_err(|e| ConfigFileError::parse(path, &e))?, table))
+}
+
+/// How many files deep `extends` may chain (a longer chain is taken for a cycle).
+const MAX_EXTENDS_DEPTH: usize = 8;
+
+/// The config text that came from `path` as one table, `extends` resolved: the base file's
+/// table (itself resolved) with this file's keys merged over it, tables key by key. A relative
+/// `robot.role_map` of a base file is made absolute against the base's folder, so that it names
+/// the same robot from the extending file.
+pub fn resolve_extends(text: &str, path: &Path) -> Result<toml::Table, ConfigFileError> {
+    resolve_at_depth(text, path, 0)
+}
+
+fn resolve_at_depth(text: &str, path: &Path, depth: usize) -> Result<toml::Table, ConfigFileError> {
+    let mut table: toml::Table = text.parse().map_err(|e| ConfigFileError::parse(path, &e))?;
+    let Some(base) = table.remove(EXTENDS_KEY) else {
+        return Ok(table);
+    };
+    let extends_error = |message: String| ConfigFileError::Extends {
+        path: path.to_path_buf(),
+        message,
+    };
+    let toml::Value::String(base) = base else {
+        return Err(extends_error(format!(
+            "expected a file name (a string), found {base}"
+        )));
+    };
+    if depth >= MAX_EXTENDS_DEPTH {
+        return Err(extends_error(format!(
+            "more than {MAX_EXTENDS_DEPTH} files deep at {base} (a cycle?)"
+        )));
+    }
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let base_path = std::path::absolute(dir.join(&base)).unwrap_or_else(|_| dir.join(&base));
+    let base_text = read(&base_path).map_err(|e| extends_error(e.to_string()))?;
+    let mut merged = resolve_at_depth(&base_text, &base_path, depth + 1)
+        .map_err(|e| extends_error(e.to_string()))?;
+    absolute_role_map(&mut merged, base_path.parent().unwrap_or(Path::new(".")));
+    merge_into(&mut merged, table);
+    Ok(merged)
+}
+
+/// `robot.role_map`, where relative, joined to `dir`.
+fn absolute_role_map(table: &mut toml::Table, dir: &Path) {
+    let role_map = table
+        .get_mut("robot")
+        .and_then(toml::Value::as_table_mut)
+        .and_then(|robot| robot.get_mut("role_map"));
+    if let Some(toml::Value::String(file)) = role_map
+        && Path::new(file.as_str()).is_relative()
+    {
+        *file = dir.join(file.as_str()).to_string_lossy().into_owned();
+    }
+}
+
+/// `over`'s keys written into `base`: a table into a table key by key, anything else replaces.
+fn merge_into(base: &mut toml::Table, over: toml::Table) {
+    for (key, value) in over {
+        match (base.get_mut(&key), value) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge_into(b, o),
+            (_, value) => {
+                base.insert(key, value);
+            }
+        }
+    }
 }
 
 /// The checks every loader of the file at `path` shares: `robot.role_map` resolved against the

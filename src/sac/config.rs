@@ -55,7 +55,8 @@ impl Default for AlphaConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SacConfig {
-    /// Observation size (default: 55, the paper's Table 3; smaller for the Table 8 ablations).
+    /// Observation size (default: 55, the paper's Table 3; a config file that does not write it
+    /// gets the size of the observation groups its `env.observation` switches on).
     pub obs_dim: usize,
     /// Action size (default: 8: Δp 3, Δq 4, Δφ 1).
     pub action_dim: usize,

@@ -81,10 +81,18 @@ impl TrainConfig {
         Self::from_toml_str(&config_file::read(path)?, path)
     }
 
-    /// As [`Self::load`], from text that came from `path`.
+    /// As [`Self::load`], from text that came from `path` (`extends` resolved against `path`'s
+    /// folder). Where `sac.obs_dim` is not written, it is the dimension of the observation groups
+    /// `env.observation` switches on.
     pub fn from_toml_str(text: &str, path: &Path) -> Result<Self, TrainConfigError> {
-        let mut config: Self =
-            toml::from_str(text).map_err(|e| ConfigFileError::parse(path, &e))?;
+        let (mut config, table): (Self, _) = config_file::deserialize(text, path)?;
+        let obs_dim_given = table
+            .get("sac")
+            .and_then(|sac| sac.get("obs_dim"))
+            .is_some();
+        if !obs_dim_given {
+            config.sac.obs_dim = ObservationSpec::new(config.env.observation).dim();
+        }
         // The same resolution and checks as the environment's own loader (Python package).
         config.robot = config_file::check_robot_and_env(config.robot, &config.env, path)?.0;
         config
