@@ -5,7 +5,9 @@ use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use dual_arm_env::config::Scenario;
+use dual_arm_env::config::{
+    ArmAngleResolution, JointLimitResponse, Scenario, SelfCollisionResponse,
+};
 use dual_arm_env::vec_env::VecEnv;
 use dual_arm_env::{ArmSide, DualArmRobot};
 
@@ -89,7 +91,17 @@ fn smoke_config_trains_end_to_end_and_leaves_every_output() {
     let (agents, state) = checkpoint::load(&dir.join("checkpoint"), &config.sac).unwrap();
     assert_eq!(state.step, config.train.total_steps);
     assert_eq!(agents.right.updates(), expected_updates);
-    assert_eq!(agents.right.replay().len() as u64, state.transitions[0]);
+    // Each transition, and its hindsight copies once its arm's part of the round ended (the
+    // exact count: resuming_with_hindsight_relabelling_…), up to the capacity.
+    let capacity = config.sac.replay_capacity as u64;
+    let stored = agents.right.replay().len() as u64;
+    assert!(config.train.hindsight_relabels > 0);
+    assert!(
+        stored > state.transitions[0].min(capacity) || stored == capacity,
+        "{stored} stored of {} transitions",
+        state.transitions[0]
+    );
+    assert!(stored <= capacity);
     assert!(dir.join("config.toml").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -236,7 +248,10 @@ fn replay_rows_are_the_environment_replayed_with_the_stored_actions() {
     let mut config = smoke();
     config.env.scenario = Scenario::CollisionProne;
     config.env.max_steps = 100;
-    config.train.total_steps = 600;
+    config.train.total_steps = 900;
+    // The replay holds exactly the environment's transitions (hindsight copies have tests of
+    // their own).
+    config.train.hindsight_relabels = 0;
     // Whole-range tasks (more holds) and loose tolerances, so that arms reach and wait within
     // the short rounds.
     config.env.curriculum.range_start = 1.0;
@@ -245,6 +260,11 @@ fn replay_rows_are_the_environment_replayed_with_the_stored_actions() {
     config.env.curriculum.quat_tolerance_start = 1.5;
     config.env.curriculum.pos_tolerance_final_m = 0.3;
     config.env.curriculum.quat_tolerance_final = 1.5;
+    // The paper's holding safety layer (default.toml slides and clamps instead, and rarely
+    // holds), so that held cycles are in the data and the replay covers them.
+    config.env.joint_limit = JointLimitResponse::Hold;
+    config.env.arm_angle = ArmAngleResolution::Commanded;
+    config.env.self_collision = SelfCollisionResponse::Hold;
     let r = replay_matches_the_environment(&config, "replay");
     // Every case happened, so the comparison covered it.
     assert!(
@@ -520,12 +540,33 @@ fn checkpoints_keep_policy_snapshots_and_their_average_is_their_mean() {
             "the two snapshots differ, so the mean is not trivial"
         );
         let mean = weights(&out.join("checkpoint").join(side));
+        assert_eq!(mean.len(), a.len());
+        let (mut weights_checked, mut biases_checked) = (0, 0);
         for ((m, x), y) in mean.iter().zip(&a).zip(&b) {
-            for ((m, x), y) in m.weight.iter().zip(&x.weight).zip(&y.weight) {
-                let exact = (f64::from(*x) + f64::from(*y)) / 2.0;
-                assert!((f64::from(*m) - exact).abs() <= 1e-6, "{m} vs {exact}");
+            for (part, m, x, y, count) in [
+                (
+                    "weight",
+                    &m.weight,
+                    &x.weight,
+                    &y.weight,
+                    &mut weights_checked,
+                ),
+                ("bias", &m.bias, &x.bias, &y.bias, &mut biases_checked),
+            ] {
+                assert_eq!((m.len(), x.len()), (y.len(), y.len()), "{side} {part}");
+                for ((m, x), y) in m.iter().zip(x).zip(y) {
+                    let exact = (f64::from(*x) + f64::from(*y)) / 2.0;
+                    assert!(
+                        (f64::from(*m) - exact).abs() <= 1e-6,
+                        "{part}: {m} vs {exact}"
+                    );
+                    *count += 1;
+                }
             }
         }
+        let n_weights: usize = a.iter().map(|l| l.weight.len()).sum();
+        let n_biases: usize = a.iter().map(|l| l.bias.len()).sum();
+        assert_eq!((weights_checked, biases_checked), (n_weights, n_biases));
     }
     // The average is a checkpoint the evaluation takes.
     let loaded = dual_arm_sac::evaluate::SacPlanner::load(

@@ -242,7 +242,7 @@ fn write_bundle_atomically(out: &Path, files: &[(String, Vec<u8>)]) -> Result<()
             });
         }
     }
-    crate::atomic_dir::replace_dir(
+    crate::durable::replace_dir(
         out,
         |tmp| {
             files.iter().try_for_each(|(file, bytes)| {

@@ -8,7 +8,7 @@ use dual_arm_env::planners::EpisodeRecord;
 use dual_arm_env::task::Task;
 use plotters::prelude::*;
 
-use super::report::ScenarioResults;
+use super::results::ScenarioResults;
 use crate::train::plots::{PlotError, register_font};
 
 const METRICS: [&str; 5] = [
@@ -36,7 +36,7 @@ fn draw_png(path: &Path, draw: impl FnOnce(&Path) -> DrawResult) -> Result<(), P
     };
     let tmp = path.with_extension("tmp.png");
     draw(&tmp).map_err(|e| err(e.to_string()))?;
-    std::fs::rename(&tmp, path).map_err(|e| err(e.to_string()))
+    crate::durable::rename_into_place(&tmp, path).map_err(|e| err(e.to_string()))
 }
 
 /// `rates.png`: per scenario, the five rates (%) grouped by metric, one bar per planner.

@@ -7,24 +7,10 @@ use std::path::Path;
 use dual_arm_env::DualArmRobot;
 use dual_arm_env::config::Scenario;
 use dual_arm_env::planners::EpisodeRecord;
-use dual_arm_env::task::Task;
 use serde::Serialize;
 
-use super::runner::{EvalResults, create_dir};
-use super::{EvalError, EvalOptions, PlannerKind, PlannerSummary};
-
-/// One scenario's task list, records and summaries.
-#[derive(Clone, Debug)]
-pub struct ScenarioResults {
-    /// The scenario.
-    pub scenario: Scenario,
-    /// The task list every planner ran.
-    pub tasks: Vec<Task>,
-    /// Per planner, one record per task.
-    pub records: Vec<(PlannerKind, Vec<EpisodeRecord>)>,
-    /// Per planner, in the same order.
-    pub summaries: Vec<PlannerSummary>,
-}
+use super::results::{EvalResults, create_dir};
+use super::{EvalError, EvalOptions, PlannerSummary};
 
 fn table_number(s: Scenario) -> &'static str {
     match s {
@@ -130,15 +116,12 @@ struct JsonResults<'a> {
     scenarios: Vec<JsonScenario<'a>>,
 }
 
-/// Writes `bytes` to `path` through a temporary file and a rename.
+/// Writes `bytes` to `path` durably ([`crate::durable::write_file`]).
 pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), EvalError> {
-    let tmp = path.with_extension("tmp");
-    let io = |source| EvalError::Io {
+    crate::durable::write_file(path, bytes).map_err(|source| EvalError::Io {
         path: path.to_path_buf(),
         source,
-    };
-    std::fs::write(&tmp, bytes).map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(io)
+    })
 }
 
 /// Prints nothing; writes results.md, results.json, rates.png and the trajectory pictures.

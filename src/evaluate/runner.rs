@@ -2,7 +2,6 @@
 //! seed, tasks run in parallel (rayon), each in its own environment, so results do not depend on
 //! the thread count.
 
-use std::path::Path;
 use std::sync::Arc;
 
 use dual_arm_env::DualArmRobot;
@@ -17,20 +16,11 @@ use dual_arm_env::task::TaskSampler;
 use dual_arm_env::vec_env::env_seed;
 use rayon::prelude::*;
 
-use super::report::ScenarioResults;
+use super::results::{EvalResults, ScenarioResults};
 use super::{
     EvalError, EvalOptions, HeldEscape, PlannerKind, PlannerSummary, SacPlanner, resolve_checkpoint,
 };
 use crate::train::TrainConfig;
-
-/// Everything an evaluation produced.
-#[derive(Clone, Debug)]
-pub struct EvalResults {
-    /// The environment settings used (mode and timeout included).
-    pub env: EnvConfig,
-    /// Per scenario, in the order asked.
-    pub scenarios: Vec<ScenarioResults>,
-}
 
 /// One scenario's task list.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -189,12 +179,4 @@ pub fn evaluate(options: &EvalOptions) -> Result<EvalResults, EvalError> {
     let results = EvalResults { env, scenarios };
     super::report::write_results(&options.out_dir, options, &results, &robot)?;
     Ok(results)
-}
-
-/// Creates `dir` (and parents).
-pub(crate) fn create_dir(dir: &Path) -> Result<(), EvalError> {
-    std::fs::create_dir_all(dir).map_err(|source| EvalError::Io {
-        path: dir.to_path_buf(),
-        source,
-    })
 }

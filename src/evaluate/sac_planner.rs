@@ -16,7 +16,7 @@ use crate::train::TrainConfig;
 /// `right/`, `left/` and `config.toml`.
 pub fn resolve_checkpoint(dir: &Path) -> Result<PathBuf, EvalError> {
     let candidates = [
-        dir.join(crate::train::trainer::CHECKPOINT_DIR),
+        dir.join(crate::train::run_dir::CHECKPOINT_DIR),
         dir.to_path_buf(),
     ];
     candidates

@@ -8,7 +8,7 @@ use rand_chacha::ChaCha8Rng;
 use super::config::{AlphaMode, ConfigError, SacConfig};
 use super::fused_adam::MlpAdam;
 use super::inference::PolicyInference;
-use super::losses::{BatchTensors, LossNetworks, alpha_loss_and_grad, sac_v1_losses};
+use super::losses::{BatchTensors, LossNetworks, SacLosses, alpha_loss_and_grad, sac_v1_losses};
 use super::networks::{LayerWeights, Mlp, PolicyNetwork, SoftQNetwork, ValueNetwork};
 use super::noise::fill_standard_normal;
 use super::replay::{ReplayBatch, ReplayError, ReplaySet};
@@ -113,6 +113,70 @@ impl Optimizers {
     }
 }
 
+/// `Agent::nets` is `None` only inside `step_networks` and checkpoint loading, which put the
+/// networks back before returning.
+const NETWORKS_PRESENT: &str = "the trained networks are present outside an update";
+
+/// The scalars of one update's losses, read back from the device at once.
+struct LossScalars {
+    v_loss: f32,
+    q1_loss: f32,
+    q2_loss: f32,
+    policy_loss: f32,
+    mean_log_prob: f32,
+    mean_q: f32,
+}
+
+impl LossScalars {
+    /// One read-back of every reported scalar.
+    fn read(losses: &SacLosses) -> Self {
+        let scalars = Tensor::cat(
+            vec![
+                losses.v_loss.clone().detach().inner(),
+                losses.q1_loss.clone().detach().inner(),
+                losses.q2_loss.clone().detach().inner(),
+                losses.policy_loss.clone().detach().inner(),
+                losses.log_prob.clone().inner().mean(),
+                losses.min_q_new.clone().inner().mean(),
+            ],
+            0,
+        )
+        .into_data()
+        .try_to_vec::<f32>()
+        .expect("losses are f32");
+        let [v_loss, q1_loss, q2_loss, policy_loss, mean_log_prob, mean_q] = scalars[..] else {
+            unreachable!("six scalars were concatenated")
+        };
+        Self {
+            v_loss,
+            q1_loss,
+            q2_loss,
+            policy_loss,
+            mean_log_prob,
+            mean_q,
+        }
+    }
+
+    /// [`AgentError::NonFinite`] naming the first loss that is NaN or infinite.
+    fn check_finite(&self, update: u64) -> Result<(), AgentError> {
+        for (quantity, value) in [
+            ("v_loss", self.v_loss),
+            ("q1_loss", self.q1_loss),
+            ("q2_loss", self.q2_loss),
+            ("policy_loss", self.policy_loss),
+        ] {
+            if !value.is_finite() {
+                return Err(AgentError::NonFinite {
+                    quantity,
+                    value,
+                    update,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
 /// One arm's SAC-v1 learner.
 pub struct Agent {
     pub(crate) config: SacConfig,
@@ -204,9 +268,7 @@ impl Agent {
 
     /// The trained networks (autodiff device).
     pub fn networks(&self) -> &TrainedNetworks {
-        self.nets
-            .as_ref()
-            .expect("networks are present outside update")
+        self.nets.as_ref().expect(NETWORKS_PRESENT)
     }
 
     /// V̄ (plain device).
@@ -305,6 +367,36 @@ impl Agent {
         eps: &[f32],
         buffer_index: usize,
     ) -> Result<UpdateStats, AgentError> {
+        let alpha = self.alpha();
+        let update = self.updates + 1;
+        // Compute J_V (eq. 1), J_Q (eq. 3) and J_π (eq. 6) at the current parameters.
+        let losses = self.losses(batch, eps, alpha);
+        let scalars = LossScalars::read(&losses);
+        // Checked before anything is stepped: a failed update leaves the agent as it was.
+        scalars.check_finite(update)?;
+        // Optimise V, Q1, Q2 and π (one Adam step each).
+        self.step_networks(losses);
+        // Optimise α toward the target entropy.
+        let alpha_loss = self.step_alpha(scalars.mean_log_prob);
+        // Polyak: V̄ ← τV + (1 − τ)V̄.
+        self.update_target_value();
+        self.updates = update;
+        Ok(UpdateStats {
+            v_loss: scalars.v_loss,
+            q1_loss: scalars.q1_loss,
+            q2_loss: scalars.q2_loss,
+            policy_loss: scalars.policy_loss,
+            alpha_loss,
+            alpha,
+            mean_q: scalars.mean_q,
+            entropy: -scalars.mean_log_prob,
+            buffer_index,
+            updates: update,
+        })
+    }
+
+    /// The SAC-v1 losses of one batch with noise `eps`, on the autodiff device.
+    fn losses(&self, batch: &ReplayBatch, eps: &[f32], alpha: f32) -> SacLosses {
         let cfg = &self.config;
         let plain = cfg.backend.device();
         let tensors = BatchTensors::from_batch(batch, cfg.obs_dim, cfg.action_dim, &plain);
@@ -312,12 +404,8 @@ impl Agent {
             TensorData::new(eps.to_vec(), [batch.len, cfg.action_dim]),
             &plain,
         );
-        let alpha = self.alpha();
-        let nets = self
-            .nets
-            .as_ref()
-            .expect("networks are present outside update");
-        let losses = sac_v1_losses(
+        let nets = self.networks();
+        sac_v1_losses(
             LossNetworks {
                 policy: &nets.policy,
                 q1: &nets.q1,
@@ -329,50 +417,22 @@ impl Agent {
             eps,
             alpha,
             cfg.gamma,
-        );
-        // One read-back of every reported scalar; checked before anything is stepped.
-        let scalars = Tensor::cat(
-            vec![
-                losses.v_loss.clone().detach().inner(),
-                losses.q1_loss.clone().detach().inner(),
-                losses.q2_loss.clone().detach().inner(),
-                losses.policy_loss.clone().detach().inner(),
-                losses.log_prob.clone().inner().mean(),
-                losses.min_q_new.clone().inner().mean(),
-            ],
-            0,
         )
-        .into_data()
-        .try_to_vec::<f32>()
-        .expect("losses are f32");
-        let [v_loss, q1_loss, q2_loss, policy_loss, mean_log_prob, mean_q] = scalars[..] else {
-            unreachable!("six scalars were concatenated")
-        };
-        let next_update = self.updates + 1;
-        for (quantity, value) in [
-            ("v_loss", v_loss),
-            ("q1_loss", q1_loss),
-            ("q2_loss", q2_loss),
-            ("policy_loss", policy_loss),
-        ] {
-            if !value.is_finite() {
-                return Err(AgentError::NonFinite {
-                    quantity,
-                    value,
-                    update: next_update,
-                });
-            }
-        }
+    }
 
+    /// One Adam step of each trained network on the gradients of `losses`' total; the acting
+    /// policy follows.
+    fn step_networks(&mut self, losses: SacLosses) {
         let mut grads = losses.total().backward();
         // Release the graph's outputs so that the parameters are unshared for the in-place step.
         drop(losses);
-        let TrainedNetworks { policy, q1, q2, v } = self.nets.take().expect("present");
+        let TrainedNetworks { policy, q1, q2, v } = self.take_networks();
         let mut grads_policy = GradientsParams::from_module(&mut grads, &policy);
         let mut grads_q1 = GradientsParams::from_module(&mut grads, &q1);
         let mut grads_q2 = GradientsParams::from_module(&mut grads, &q2);
         let mut grads_v = GradientsParams::from_module(&mut grads, &v);
         drop(grads);
+        let cfg = &self.config;
         let opt = &mut self.optimizers;
         let policy_mlp = opt
             .policy
@@ -392,39 +452,36 @@ impl Agent {
                 mlp: opt.v.step(cfg.lr_v, v.mlp, &mut grads_v),
             },
         };
+        self.acting = PolicyInference::new(&nets.policy, cfg.backend.device());
+        self.nets = Some(nets);
+    }
 
-        let alpha_loss = match cfg.alpha.mode {
+    /// `alpha.mode = "tuned"`: one Adam step of log α on J(α) at the batch's mean log π;
+    /// returns J(α) (0 when α is fixed).
+    fn step_alpha(&mut self, mean_log_prob: f32) -> f32 {
+        let cfg = &self.config.alpha;
+        match cfg.mode {
             AlphaMode::Fixed => 0.0,
             AlphaMode::Tuned => {
                 let (loss, grad) =
-                    alpha_loss_and_grad(self.log_alpha, mean_log_prob, cfg.alpha.target_entropy);
-                self.log_alpha = self.alpha_adam.step(self.log_alpha, grad, cfg.alpha.lr);
+                    alpha_loss_and_grad(self.log_alpha, mean_log_prob, cfg.target_entropy);
+                self.log_alpha = self.alpha_adam.step(self.log_alpha, grad, cfg.lr);
                 loss
             }
-        };
+        }
+    }
 
-        self.v_target = ValueNetwork {
-            mlp: self
-                .v_target
-                .mlp
-                .clone()
-                .polyak_toward(&nets.v.mlp, cfg.tau),
-        };
-        self.acting = PolicyInference::new(&nets.policy, plain);
-        self.nets = Some(nets);
-        self.updates = next_update;
-        Ok(UpdateStats {
-            v_loss,
-            q1_loss,
-            q2_loss,
-            policy_loss,
-            alpha_loss,
-            alpha,
-            mean_q,
-            entropy: -mean_log_prob,
-            buffer_index,
-            updates: self.updates,
-        })
+    /// V̄ ← τV + (1 − τ)V̄.
+    fn update_target_value(&mut self) {
+        let v = &self.networks().v.mlp;
+        let v_target = self.v_target.mlp.clone().polyak_toward(v, self.config.tau);
+        self.v_target = ValueNetwork { mlp: v_target };
+    }
+
+    /// The trained networks, moved out (the Adam steps and checkpoint loads take them by value);
+    /// the caller puts them back.
+    pub(crate) fn take_networks(&mut self) -> TrainedNetworks {
+        self.nets.take().expect(NETWORKS_PRESENT)
     }
 
     /// Device the trained networks live on (autodiff).

@@ -198,7 +198,7 @@ pub(crate) fn write_atomically(
     dir: &Path,
     fill: impl FnOnce(&Path) -> Result<(), CheckpointError>,
 ) -> Result<(), CheckpointError> {
-    crate::atomic_dir::replace_dir(dir, fill, |path, e| io(path)(e))
+    crate::durable::replace_dir(dir, fill, |path, e| io(path)(e))
 }
 
 impl Agent {
@@ -241,7 +241,7 @@ impl Agent {
         config.validate()?;
         let manifest = read_manifest(dir, config)?;
         let mut agent = Agent::new(config.clone(), 0)?;
-        let fresh = agent.nets.take().expect("new agent has networks");
+        let fresh = agent.take_networks();
         let nets = TrainedNetworks {
             policy: read_module(dir, "policy", fresh.policy)?,
             q1: read_module(dir, "q1", fresh.q1)?,

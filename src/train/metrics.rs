@@ -9,6 +9,7 @@ use std::path::Path;
 use dual_arm_env::env::Events;
 use serde::{Deserialize, Serialize};
 
+use super::run_dir::{METRICS_FILE, ROUNDS_FILE};
 use crate::sac::UpdateStats;
 
 /// One finished round of one environment.
@@ -281,7 +282,8 @@ pub fn read_metrics(path: &Path) -> std::io::Result<Vec<IntervalRow>> {
 }
 
 /// Keeps the header and the rows of a `metrics.csv` / `rounds.csv` whose first column (the step)
-/// is at most `step`; rewrites the file atomically. A missing file is left missing.
+/// is at most `step`; rewrites the file durably. A last line without its newline (a process killed
+/// while writing it) is dropped. A missing file is left missing.
 pub fn truncate_after_step(path: &Path, step: u64) -> std::io::Result<()> {
     let text = match std::fs::read_to_string(path) {
         Ok(t) => t,
@@ -289,7 +291,11 @@ pub fn truncate_after_step(path: &Path, step: u64) -> std::io::Result<()> {
         Err(e) => return Err(e),
     };
     let mut kept = String::with_capacity(text.len());
-    for (i, line) in text.lines().enumerate() {
+    let whole_lines = text.split_inclusive('\n').filter(|l| l.ends_with('\n'));
+    for (i, line) in whole_lines
+        .map(|l| l.trim_end_matches(['\n', '\r']))
+        .enumerate()
+    {
         let row_step = line.split(',').next().and_then(|s| s.parse::<u64>().ok());
         if i == 0 || row_step.is_some_and(|s| s <= step) {
             kept.push_str(line);
@@ -299,9 +305,7 @@ pub fn truncate_after_step(path: &Path, step: u64) -> std::io::Result<()> {
     if kept.len() == text.len() {
         return Ok(());
     }
-    let tmp = path.with_extension("csv.tmp");
-    std::fs::write(&tmp, kept)?;
-    std::fs::rename(&tmp, path)
+    crate::durable::write_file(path, kept.as_bytes())
 }
 
 /// The CSV header of `rounds.csv`.
@@ -365,8 +369,8 @@ impl MetricsLog {
         recent: Vec<RoundRecord>,
     ) -> std::io::Result<Self> {
         Ok(Self {
-            metrics: open_csv(&dir.join("metrics.csv"), &csv_header(), resume)?,
-            rounds: open_csv(&dir.join("rounds.csv"), ROUNDS_HEADER, resume)?,
+            metrics: open_csv(&dir.join(METRICS_FILE), &csv_header(), resume)?,
+            rounds: open_csv(&dir.join(ROUNDS_FILE), ROUNDS_HEADER, resume)?,
             recent: recent.into_iter().collect(),
             window,
         })
@@ -401,6 +405,14 @@ impl MetricsLog {
     pub fn flush(&mut self) -> std::io::Result<()> {
         self.metrics.flush()?;
         self.rounds.flush()
+    }
+
+    /// Flushes both files and `fsync`s them: what a checkpoint's step has logged survives a
+    /// power cut once the checkpoint does.
+    pub fn sync(&mut self) -> std::io::Result<()> {
+        self.flush()?;
+        self.metrics.get_ref().sync_all()?;
+        self.rounds.get_ref().sync_all()
     }
 }
 

@@ -3,10 +3,12 @@
 
 pub mod checkpoint;
 pub mod config;
+mod error;
 pub mod hindsight;
 pub mod metrics;
 pub mod plots;
 pub mod policies;
+pub mod run_dir;
 pub mod tensorboard;
 pub mod trainer;
 

@@ -90,6 +90,76 @@ fn panel(
     Ok(())
 }
 
+/// The top panel: recent rounds' success and event rates.
+fn rate_series() -> Vec<Series<'static>> {
+    vec![
+        (
+            "success",
+            GREEN,
+            Box::new(|r: &IntervalRow| r.recent.success),
+        ),
+        (
+            "self-collision",
+            RED,
+            Box::new(|r: &IntervalRow| r.recent.self_collision),
+        ),
+        (
+            "joint limit",
+            BLUE,
+            Box::new(|r: &IntervalRow| r.recent.joint_limit),
+        ),
+        ("reach", MAGENTA, Box::new(|r: &IntervalRow| r.recent.reach)),
+        (
+            "singularity",
+            RGBColor(230, 140, 0),
+            Box::new(|r: &IntervalRow| r.recent.singularity),
+        ),
+    ]
+}
+
+/// The middle panel: the curriculum's tolerances and task range.
+fn curriculum_series() -> Vec<Series<'static>> {
+    vec![
+        (
+            "pos tolerance ×10 (m)",
+            BLUE,
+            Box::new(|r: &IntervalRow| 10.0 * r.curriculum[0]),
+        ),
+        (
+            "quat tolerance",
+            RED,
+            Box::new(|r: &IntervalRow| r.curriculum[1]),
+        ),
+        ("S", GREEN, Box::new(|r: &IntervalRow| r.curriculum[2])),
+    ]
+}
+
+/// The bottom panel: each agent's mean reward per cycle and its policy entropy.
+fn reward_series() -> Vec<Series<'static>> {
+    vec![
+        (
+            "right reward",
+            RED,
+            Box::new(|r: &IntervalRow| r.mean_reward[0]),
+        ),
+        (
+            "left reward",
+            BLUE,
+            Box::new(|r: &IntervalRow| r.mean_reward[1]),
+        ),
+        (
+            "right entropy / 10",
+            MAGENTA,
+            Box::new(|r: &IntervalRow| r.losses[0][7] / 10.0),
+        ),
+        (
+            "left entropy / 10",
+            CYAN,
+            Box::new(|r: &IntervalRow| r.losses[1][7] / 10.0),
+        ),
+    ]
+}
+
 /// Writes `learning_curves.png`: rates, curriculum, and both agents' losses.
 pub fn write_learning_curves(path: &Path, rows: &[IntervalRow]) -> Result<(), PlotError> {
     register_font();
@@ -97,92 +167,33 @@ pub fn write_learning_curves(path: &Path, rows: &[IntervalRow]) -> Result<(), Pl
         path: path.display().to_string(),
         message: e.to_string(),
     };
-    let tmp = path.with_extension("png.tmp.png");
+    // A hidden temporary that a resume cleans up (`durable::recover_folder`), `.png` last for
+    // plotters' format choice.
+    let name = path
+        .file_name()
+        .map_or_else(|| "plot".into(), |n| n.to_string_lossy());
+    let tmp = path.with_file_name(format!(".{name}.tmp-{}.png", std::process::id()));
     let draw = || -> Result<(), Box<dyn std::error::Error>> {
         let root = BitMapBackend::new(&tmp, (1200, 1200)).into_drawing_area();
         root.fill(&WHITE)?;
         let areas = root.split_evenly((3, 1));
-        panel(
-            &areas[0],
-            "Recent rounds: success and events (share of rounds)",
-            rows,
-            vec![
-                (
-                    "success",
-                    GREEN,
-                    Box::new(|r: &IntervalRow| r.recent.success),
-                ),
-                (
-                    "self-collision",
-                    RED,
-                    Box::new(|r: &IntervalRow| r.recent.self_collision),
-                ),
-                (
-                    "joint limit",
-                    BLUE,
-                    Box::new(|r: &IntervalRow| r.recent.joint_limit),
-                ),
-                ("reach", MAGENTA, Box::new(|r: &IntervalRow| r.recent.reach)),
-                (
-                    "singularity",
-                    RGBColor(230, 140, 0),
-                    Box::new(|r: &IntervalRow| r.recent.singularity),
-                ),
-            ],
-            Some((0.0, 1.05)),
-        )?;
+        let title = "Recent rounds: success and events (share of rounds)";
+        panel(&areas[0], title, rows, rate_series(), Some((0.0, 1.05)))?;
+        let title = "Curriculum: tolerances and task range S";
         panel(
             &areas[1],
-            "Curriculum: tolerances and task range S",
+            title,
             rows,
-            vec![
-                (
-                    "pos tolerance ×10 (m)",
-                    BLUE,
-                    Box::new(|r: &IntervalRow| 10.0 * r.curriculum[0]),
-                ),
-                (
-                    "quat tolerance",
-                    RED,
-                    Box::new(|r: &IntervalRow| r.curriculum[1]),
-                ),
-                ("S", GREEN, Box::new(|r: &IntervalRow| r.curriculum[2])),
-            ],
+            curriculum_series(),
             Some((0.0, 1.05)),
         )?;
-        panel(
-            &areas[2],
-            "Mean reward per cycle and entropy",
-            rows,
-            vec![
-                (
-                    "right reward",
-                    RED,
-                    Box::new(|r: &IntervalRow| r.mean_reward[0]),
-                ),
-                (
-                    "left reward",
-                    BLUE,
-                    Box::new(|r: &IntervalRow| r.mean_reward[1]),
-                ),
-                (
-                    "right entropy / 10",
-                    MAGENTA,
-                    Box::new(|r: &IntervalRow| r.losses[0][7] / 10.0),
-                ),
-                (
-                    "left entropy / 10",
-                    CYAN,
-                    Box::new(|r: &IntervalRow| r.losses[1][7] / 10.0),
-                ),
-            ],
-            None,
-        )?;
+        let title = "Mean reward per cycle and entropy";
+        panel(&areas[2], title, rows, reward_series(), None)?;
         root.present()?;
         Ok(())
     };
     draw().map_err(err)?;
-    std::fs::rename(&tmp, path).map_err(|e| PlotError {
+    crate::durable::rename_into_place(&tmp, path).map_err(|e| PlotError {
         path: path.display().to_string(),
         message: e.to_string(),
     })

@@ -7,15 +7,11 @@
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use super::trainer::CHECKPOINT_DIR;
+use super::run_dir::{AGENT_DIRS, CHECKPOINT_DIR, CONFIG_FILE, POLICIES_DIR, ROBOT_DIR};
 use super::{TrainConfig, TrainConfigError};
 use crate::sac::checkpoint::write_policy;
 use crate::sac::{CheckpointError, LayerWeights, Mlp, PolicyInference, PolicyNetwork};
 
-/// Folder of a run that holds the policy snapshots.
-pub const POLICIES_DIR: &str = "policies";
-
-const SIDES: [&str; 2] = ["right", "left"];
 /// The files of an agent checkpoint that make up its policy.
 const POLICY_FILES: [&str; 2] = ["agent.json", "policy.bpk"];
 
@@ -53,26 +49,26 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> AverageError + '_ {
     }
 }
 
-/// Copies both policies of the checkpoint in `run_dir` to `policies/<step>/`, through a
-/// temporary folder renamed into place, so that a snapshot is whole or absent.
+/// Copies both policies of the checkpoint in `run_dir` to `policies/<step>/`, durably
+/// ([`crate::durable::replace_dir`]), so that a snapshot is whole or absent.
 pub fn keep_snapshot(run_dir: &Path, step: u64) -> std::io::Result<()> {
-    let root = run_dir.join(POLICIES_DIR);
-    let tmp = root.join(format!(".{step}.partial"));
-    let dst = root.join(step.to_string());
-    let _ = fs::remove_dir_all(&tmp);
-    for side in SIDES {
-        fs::create_dir_all(tmp.join(side))?;
-        for f in POLICY_FILES {
-            fs::copy(
-                run_dir.join(CHECKPOINT_DIR).join(side).join(f),
-                tmp.join(side).join(f),
-            )?;
-        }
-    }
-    if dst.exists() {
-        fs::remove_dir_all(&dst)?;
-    }
-    fs::rename(&tmp, &dst)
+    let dst = run_dir.join(POLICIES_DIR).join(step.to_string());
+    crate::durable::replace_dir(
+        &dst,
+        |tmp| {
+            for side in AGENT_DIRS {
+                fs::create_dir_all(tmp.join(side))?;
+                for f in POLICY_FILES {
+                    fs::copy(
+                        run_dir.join(CHECKPOINT_DIR).join(side).join(f),
+                        tmp.join(side).join(f),
+                    )?;
+                }
+            }
+            Ok(())
+        },
+        |_, e| e,
+    )
 }
 
 /// The snapshot steps of a run, ascending.
@@ -91,7 +87,7 @@ pub fn snapshot_steps(run_dir: &Path) -> Result<Vec<u64>, AverageError> {
 /// left}`) and returns the steps averaged.
 pub fn average_policies(run_dir: &Path, from: u64, out: &Path) -> Result<Vec<u64>, AverageError> {
     let ck = run_dir.join(CHECKPOINT_DIR);
-    let config = TrainConfig::load(&ck.join("config.toml"))?;
+    let config = TrainConfig::load(&ck.join(CONFIG_FILE))?;
     let steps: Vec<u64> = snapshot_steps(run_dir)?
         .into_iter()
         .filter(|s| *s >= from)
@@ -105,7 +101,7 @@ pub fn average_policies(run_dir: &Path, from: u64, out: &Path) -> Result<Vec<u64
     let device = config.sac.backend.device();
     let snapshot = |s: u64, side: &str| run_dir.join(POLICIES_DIR).join(s.to_string()).join(side);
     fs::create_dir_all(out.join(CHECKPOINT_DIR)).map_err(io(out))?;
-    for side in SIDES {
+    for side in AGENT_DIRS {
         let mut sum: Option<Vec<LayerWeights>> = None;
         for &s in &steps {
             let layers = PolicyInference::load(snapshot(s, side), &config.sac)?
@@ -139,17 +135,20 @@ pub fn average_policies(run_dir: &Path, from: u64, out: &Path) -> Result<Vec<u64
         fs::copy(&manifest, dir.join("agent.json")).map_err(io(&manifest))?;
         write_policy(&dir, policy)?;
     }
-    for f in ["config.toml", "checkpoint/config.toml"] {
-        let from = run_dir.join(f);
-        fs::copy(&from, out.join(f)).map_err(io(&from))?;
+    for f in [
+        PathBuf::from(CONFIG_FILE),
+        Path::new(CHECKPOINT_DIR).join(CONFIG_FILE),
+    ] {
+        let from = run_dir.join(&f);
+        fs::copy(&from, out.join(&f)).map_err(io(&from))?;
     }
-    let robot = run_dir.join("robot");
-    fs::create_dir_all(out.join("robot")).map_err(io(out))?;
+    let robot = run_dir.join(ROBOT_DIR);
+    fs::create_dir_all(out.join(ROBOT_DIR)).map_err(io(out))?;
     for e in fs::read_dir(&robot).map_err(io(&robot))? {
         let p = e.map_err(io(&robot))?.path();
         fs::copy(
             &p,
-            out.join("robot").join(p.file_name().unwrap_or_default()),
+            out.join(ROBOT_DIR).join(p.file_name().unwrap_or_default()),
         )
         .map_err(io(&p))?;
     }

@@ -61,7 +61,7 @@ pub struct EventWriter {
 impl EventWriter {
     /// Creates (or, on resume, appends to) the event file in `dir`.
     pub fn open(dir: &Path, resume: bool) -> std::io::Result<Self> {
-        let path = dir.join("events.out.tfevents.dual-arm-sac");
+        let path = dir.join(super::run_dir::EVENTS_FILE);
         let existed = path.exists();
         let file = OpenOptions::new()
             .create(true)
