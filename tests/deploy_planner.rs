@@ -160,23 +160,29 @@ fn the_bundle_is_complete_and_its_weights_read_with_a_plain_safetensors_reader()
     // The role map copy loads on its own, from the bundle.
     let robot = DualArmRobot::load(&bundle.join("role_map.toml")).unwrap();
     assert_eq!(robot.urdf_path.file_name().unwrap(), "robot.urdf");
-    // Weights: bitwise the Burn policy's, under the names and shapes the manifest lists.
+    // Weights and biases: bitwise the Burn policy's, under the names and shapes the manifest
+    // lists (compared as bit patterns: `==` on f32 would let −0.0 pass for 0.0).
     for (side, policy) in ["right", "left"].into_iter().zip(&policies) {
         let bytes = std::fs::read(bundle.join(format!("{side}.safetensors"))).unwrap();
         let file = safetensors::SafeTensors::deserialize(&bytes).unwrap();
         let layers = policy.policy().mlp.to_weights();
         assert_eq!(file.len(), 2 * layers.len());
+        assert_eq!(manifest.policy.layers.len(), layers.len());
+        let bits = |view: safetensors::tensor::TensorView| -> Vec<u32> {
+            assert_eq!(view.dtype(), safetensors::Dtype::F32);
+            view.data()
+                .chunks_exact(4)
+                .map(|b| u32::from_le_bytes(b.try_into().unwrap()))
+                .collect()
+        };
+        let burn_bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         for (l, shape) in layers.iter().zip(&manifest.policy.layers) {
             let w = file.tensor(&shape.weight).unwrap();
             assert_eq!(w.shape(), [l.d_input, l.d_output]);
-            let values: Vec<f32> = w
-                .data()
-                .chunks_exact(4)
-                .map(|b| f32::from_le_bytes(b.try_into().unwrap()))
-                .collect();
-            assert_eq!(values, l.weight, "{side} {}", shape.weight);
+            assert_eq!(bits(w), burn_bits(&l.weight), "{side} {}", shape.weight);
             let b = file.tensor(&shape.bias).unwrap();
             assert_eq!(b.shape(), [l.d_output]);
+            assert_eq!(bits(b), burn_bits(&l.bias), "{side} {}", shape.bias);
         }
     }
     for f in ["config.toml", "right.onnx", "left.onnx"] {
@@ -336,7 +342,7 @@ fn planner_held_escape_replays_the_evaluations_held_escape_run() {
     let dir = scratch("held-escape");
     let bundle = shipped_bundle(&dir, false);
     let mut planner = Planner::load(&bundle).unwrap();
-    let (config, _) = shipped_policies();
+    let (config, policies) = shipped_policies();
     let robot = Arc::new(DualArmRobot::load(&config.robot.role_map).unwrap());
     let sac =
         SacPlanner::load(&resolve_checkpoint(&shipped_checkpoint()).unwrap(), &config).unwrap();
@@ -354,6 +360,9 @@ fn planner_held_escape_replays_the_evaluations_held_escape_run() {
     env.max_steps = 400;
     let results = evaluate_scenario(&robot, &env, spec, &[PlannerKind::Sac], Some(&sac)).unwrap();
     let (mut replayed, mut held_cycles, mut worst) = (0, 0, 0.0f64);
+    let (mut escaped, mut followed) = (0, 0);
+    // (task, cycle, arm) of the first cycle after a safety-layer hold, for the reached case below.
+    let mut first_escape = None;
     for (i, record) in results.records[0].1.iter().enumerate() {
         let trajectory = record.trajectory.as_ref().unwrap();
         let still = trajectory.windows(2).filter(|w| w[0] != w[1]).count() < trajectory.len() - 1;
@@ -366,11 +375,31 @@ fn planner_held_escape_replays_the_evaluations_held_escape_run() {
         planner.reset();
         planner.set_held_escape(1.0, env_seed(0, i)).unwrap();
         let mut joints = trajectory[0];
-        for next in &trajectory[1..] {
+        let mut held_before = [false; 2];
+        for (cycle, next) in trajectory[1..].iter().enumerate() {
             let out = planner
                 .step(&joints[0], &joints[1], &targets[0], &targets[1])
                 .unwrap();
             for (k, side) in ArmSide::BOTH.into_iter().enumerate() {
+                // The policy's own action on what the planner observed: an arm the safety layer
+                // held last cycle acts at random instead (probability 1), any other follows it.
+                if out.arm(side).active {
+                    let mut mean = [0.0f32; 8];
+                    policies[k].mean_action_into(planner.last_observation(side), 1, &mut mean);
+                    let diff = f64::from(max_abs_diff(&out.arm(side).action, &mean));
+                    if held_before[k] {
+                        assert!(diff > 1e-3, "{side:?} held last cycle, not escaped: {diff}");
+                        escaped += 1;
+                        first_escape.get_or_insert((i, cycle, k));
+                    } else {
+                        assert!(
+                            diff <= TOLERANCE,
+                            "{side:?} not held, yet {diff} off the policy"
+                        );
+                        followed += 1;
+                    }
+                }
+                held_before[k] = out.arm(side).held;
                 held_cycles += usize::from(out.arm(side).held);
                 for (a, b) in out.arm(side).joint_targets_rad.iter().zip(&next[k]) {
                     worst = worst.max((a - b).abs());
@@ -380,9 +409,35 @@ fn planner_held_escape_replays_the_evaluations_held_escape_run() {
             joints = *next;
         }
     }
-    eprintln!("{replayed} tasks replayed, {held_cycles} held arm-cycles, max |Δjoint| = {worst:e}");
+    eprintln!(
+        "{replayed} tasks replayed, {held_cycles} held arm-cycles ({escaped} escaped, {followed} \
+         followed the policy), max |Δjoint| = {worst:e}"
+    );
     assert!(replayed >= 3, "{replayed}");
     assert!(held_cycles >= 20, "{held_cycles}");
+    assert!(escaped >= 10 && followed >= 100, "{escaped} / {followed}");
+
+    // An arm held by the safety layer whose target is then where its tool is: reached, so it is
+    // held as reached (zero action, joint target = measured joints), not escaped at random.
+    let (i, cycle, k) = first_escape.expect("an escape");
+    let trajectory = results.records[0].1[i].trajectory.as_ref().unwrap();
+    let mut targets = training_targets(&results.tasks[i]);
+    planner.reset();
+    planner.set_held_escape(1.0, env_seed(0, i)).unwrap();
+    for j in &trajectory[..cycle] {
+        planner
+            .step(&j[0], &j[1], &targets[0], &targets[1])
+            .unwrap();
+    }
+    let joints = trajectory[cycle];
+    let side = ArmSide::BOTH[k];
+    targets[k] = ToolTarget::from_isometry(&robot.arm(side).fk(&joints[k]).tool);
+    let out = planner
+        .step(&joints[0], &joints[1], &targets[0], &targets[1])
+        .unwrap();
+    assert!(out.arm(side).reached && !out.arm(side).active, "{side:?}");
+    assert_eq!(out.arm(side).action, [0.0; 8]);
+    assert_eq!(out.arm(side).joint_targets_rad, joints[k]);
     // The policies' f32 rounding (≤ TOLERANCE) through the IK; measured up to 2.0e-6 rad.
     assert!(worst <= 1e-5, "{worst}");
     let e = planner.set_held_escape(-0.1, 0).unwrap_err();

@@ -136,8 +136,8 @@ pub struct Planner {
     started: bool,
     /// Held escape: probability and its RNG.
     escape: Option<(f64, ChaCha8Rng)>,
-    /// Per arm: held by the safety layer in the last cycle.
-    last_held: [bool; 2],
+    /// Per arm: held by the safety layer in the last cycle (not: held as reached).
+    last_safety_held: [bool; 2],
 }
 
 fn check_file_hash(
@@ -306,7 +306,7 @@ impl Planner {
             observations: [[0.0; FULL_OBS_DIM]; 2],
             started: false,
             escape: None,
-            last_held: [false; 2],
+            last_safety_held: [false; 2],
         })
     }
 
@@ -340,7 +340,7 @@ impl Planner {
     pub fn reset(&mut self) {
         self.targets = [None; 2];
         self.started = false;
-        self.last_held = [false; 2];
+        self.last_safety_held = [false; 2];
     }
 
     /// Held escape: from the next cycle on, an arm that the safety layer held in its last cycle
@@ -449,14 +449,15 @@ impl Planner {
                 target_joints_phi0: cache.theta_tar,
             };
         }
-        let held = self
-            .env
-            .set_measured_state(&measured, self.started, &self.tolerances)?;
+        // Arms already within tolerance are held as reached: their policy does not run.
+        let reached_before =
+            self.env
+                .set_measured_state(&measured, self.started, &self.tolerances)?;
         let mut actions = [[0.0f32; 8]; 2];
         let dim = self.env.spec().dim();
         for (i, side) in ArmSide::BOTH.into_iter().enumerate() {
             self.observations[i][..dim].copy_from_slice(self.env.observation(side));
-            if !held[i] {
+            if !reached_before[i] {
                 self.policies[i].mean_action_into(&self.observations[i][..dim], &mut actions[i]);
                 if actions[i].iter().any(|a| !a.is_finite()) {
                     return Err(DeployError::NonFiniteAction { side });
@@ -467,8 +468,9 @@ impl Planner {
         let mut escape = self.escape.clone();
         if let Some((probability, rng)) = &mut escape {
             for (i, action) in actions.iter_mut().enumerate() {
-                // An arm within tolerance now is held as reached whatever its action.
-                if self.last_held[i] && !held[i] {
+                // Only an arm the safety layer held last cycle escapes; one within tolerance
+                // now is held as reached whatever its action.
+                if self.last_safety_held[i] && !reached_before[i] {
                     random_action_with_probability(*probability, rng, action);
                 }
             }
@@ -477,7 +479,7 @@ impl Planner {
         self.targets = caches;
         self.started = true;
         self.escape = escape;
-        self.last_held = [result.right.held, result.left.held];
+        self.last_safety_held = [result.right.held, result.left.held];
         let arm = |i: usize, side: ArmSide| {
             let s = result.arm(side);
             ArmOutput {
