@@ -1,5 +1,8 @@
 //! The exported ONNX graphs run in an independent runtime (tract, pure Rust) and give the Burn
-//! policy's deterministic actions tanh(mean) within 1e-5 on 1000 random observations.
+//! policy's deterministic actions tanh(mean) on 1000 random observations: within 1e-4 for the
+//! shipped (trained) policies, within 1e-5 for a freshly initialised paper-size policy. The two
+//! bounds differ because f32 rounding in another summation order grows with the weights, which
+//! training enlarges (`tests/deploy_planner.rs`, `TOLERANCE`).
 
 mod deploy_common;
 
@@ -59,8 +62,8 @@ fn the_exported_onnx_files_match_the_burn_policies_in_tract() {
         eprintln!(
             "{side}.onnx (default nets): max |tract − burn| = {diff:e} over {n} observations"
         );
-        // f32 rounding in another summation order, as in the native-policy test (measured
-        // 1.3e-5 on the current shipped policy).
+        // f32 rounding in another summation order, the native-policy test's bound (measured
+        // 1.3e-5 on the current shipped policy, so 1e-5 would be too tight).
         assert!(diff <= 1e-4, "{side}: {diff}");
     }
     std::fs::remove_dir_all(&dir).unwrap();

@@ -27,3 +27,77 @@ fn the_shipped_default_policy_loads_and_runs_an_evaluation() {
     assert!(out.join("results.json").is_file());
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+/// The README's Table 5 and Table 7 rows of `sac` (1 000 tasks, seed 0): success and
+/// self-collision (%).
+const README_TABLE_5: [f64; 2] = [97.6, 6.3];
+const README_TABLE_7: [f64; 2] = [92.9, 26.9];
+
+/// Tasks per scenario: the first `QUALITY_TASKS` of the README's seed-0 lists (task i is drawn
+/// from its own RNG, so they are the same tasks the tables counted).
+const QUALITY_TASKS: usize = 200;
+
+/// Allowed distance from a README figure, in binomial standard deviations of a share of
+/// `QUALITY_TASKS` tasks. The first 200 of the 1 000 tasks are like a random sample of them, so
+/// their share lies within sd = √(p(1 − p)/200)·√(800/999) of the table's p (finite-population
+/// factor; Table 5: 0.97 / 1.5 points, Table 7: 1.6 / 2.8 points for success / self-collision).
+/// Four sd (a two-sided chance of 6e-5 for a random sample) is stable against changes that only
+/// reshuffle which tasks succeed, and still far inside what a broken policy gives: random or
+/// mis-biased weights of the right shape reach almost no target (success near 0 %).
+const MARGIN_SD: f64 = 4.0;
+
+fn binomial_sd_pct(p_pct: f64, n: usize, population: usize) -> f64 {
+    let p = p_pct / 100.0;
+    let fpc = ((population - n) as f64 / (population - 1) as f64).sqrt();
+    100.0 * (p * (1.0 - p) / n as f64).sqrt() * fpc
+}
+
+/// The shipped policy's success and self-collision on the first tasks of the README's Table 5
+/// (random) and Table 7 (collision-prone) lists are within `MARGIN_SD` binomial standard
+/// deviations of the README's figures.
+#[test]
+fn the_shipped_policy_matches_the_readmes_tables_5_and_7_on_their_first_tasks() {
+    use std::sync::Arc;
+
+    use dual_arm_env::DualArmRobot;
+    use dual_arm_sac::evaluate::{SacPlanner, TaskListSpec, evaluate_scenario, resolve_checkpoint};
+    use dual_arm_sac::train::TrainConfig;
+
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let dir = resolve_checkpoint(&root.join("checkpoints/default-cpu")).unwrap();
+    let config = TrainConfig::load(&dir.join("config.toml")).unwrap();
+    let robot = Arc::new(DualArmRobot::load(&config.robot.role_map).unwrap());
+    let sac = SacPlanner::load(&dir, &config).unwrap();
+    for (scenario, table, [success, self_collision]) in [
+        (Scenario::Random, "Table 5", README_TABLE_5),
+        (Scenario::CollisionProne, "Table 7", README_TABLE_7),
+    ] {
+        // The README's command: S = 1, the config's 1 000-cycle timeout, final tolerances.
+        let spec = TaskListSpec {
+            scenario,
+            tasks: QUALITY_TASKS,
+            seed: 0,
+            range: 1.0,
+            trajectory_tasks: 0,
+            held_escape: 0.0,
+        };
+        let results =
+            evaluate_scenario(&robot, &config.env, spec, &[PlannerKind::Sac], Some(&sac)).unwrap();
+        let s = &results.summaries[0];
+        assert_eq!(s.tasks, QUALITY_TASKS);
+        for (what, got, readme) in [
+            ("success", s.success_pct, success),
+            ("self-collision", s.self_collision_pct, self_collision),
+        ] {
+            let margin = MARGIN_SD * binomial_sd_pct(readme, QUALITY_TASKS, 1000);
+            eprintln!(
+                "{table} {what}: {got:.1} % on {QUALITY_TASKS} tasks, README {readme} ± {margin:.1}"
+            );
+            assert!(
+                (got - readme).abs() <= margin,
+                "{table} {what}: {got:.1} % on the first {QUALITY_TASKS} tasks, README {readme} % \
+                 (allowed ± {margin:.1})"
+            );
+        }
+    }
+}

@@ -6,7 +6,7 @@ use std::f64::consts::{PI, TAU};
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use dual_arm_env::config::{EnvConfig, Scenario};
+use dual_arm_env::config::{CurriculumConfig, EnvConfig, Scenario};
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::DualArmEnv;
 use dual_arm_env::planners::{
@@ -357,12 +357,23 @@ fn planners_are_named_as_on_the_command_line() {
 
 /// workspace-linear's arm angle: interpolated, an arm that reaches its target without a hold
 /// arrives at the target joints' φ; held, it keeps its start φ to the end.
+///
+/// The tolerances are tightened to 1 µm / 1e-9 so that an arm ends only on the line's last
+/// cycle, where the interpolation has φ's last step left: the 0.01 m / 0.2 of the evaluation
+/// end a line up to tens of cycles early, with φ as far from its target as those cycles' steps.
 #[test]
 fn workspace_linear_interpolates_or_holds_the_arm_angle() {
     let robot = robot();
-    let tasks = sample_tasks(&robot, &sampler(Scenario::Random), 0.3, 400, 5).unwrap();
+    // 600 tasks: about 70 arms reach without an event each way (most rounds have one).
+    let tasks = sample_tasks(&robot, &sampler(Scenario::Random), 0.3, 600, 5).unwrap();
     let mut env = env(&robot);
-    let (mut arrived, mut checked) = (0, 0);
+    let line_end = Curriculum::final_values(CurriculumConfig {
+        pos_tolerance_final_m: 1e-6,
+        quat_tolerance_final: 1e-9,
+        ..EnvConfig::default().curriculum
+    });
+    let (mut arrived, mut interpolated, mut held) = (0, 0, 0);
+    let mut misses = Vec::new();
     for (i, task) in tasks.iter().enumerate() {
         for arm_angle in [ArmAnglePath::Interpolated, ArmAnglePath::Held] {
             let mut planner = WorkspaceLinear { arm_angle };
@@ -373,7 +384,7 @@ fn workspace_linear_interpolates_or_holds_the_arm_angle() {
                 let Command::Actions(actions) = planner.command(&env) else {
                     unreachable!("workspace-linear commands tool actions")
                 };
-                let r = env.step(&actions, &curriculum()).unwrap();
+                let r = env.step(&actions, &line_end).unwrap();
                 for (k, side) in ArmSide::BOTH.into_iter().enumerate() {
                     free[k] &= !r.arm(side).events.any();
                     if !r.arm(side).terminated || !free[k] {
@@ -382,11 +393,15 @@ fn workspace_linear_interpolates_or_holds_the_arm_angle() {
                     let phi = env.arm_angle_rad(side);
                     if arm_angle == ArmAnglePath::Held {
                         assert!((phi - start_phi[k]).abs() < 1e-9, "task {i}: φ moved");
+                        held += 1;
                     } else {
                         let target = robot.arm(side).arm_angle(env.target_joints(side));
                         let left = (target - phi + PI).rem_euclid(TAU) - PI;
-                        checked += 1;
-                        arrived += usize::from(left.abs() < 0.05);
+                        interpolated += 1;
+                        arrived += usize::from(left.abs() < 1e-6);
+                        if left.abs() >= 1e-6 {
+                            misses.push((i, k, left, env.cycle_in_round()));
+                        }
                     }
                 }
                 if r.round_ended {
@@ -395,8 +410,12 @@ fn workspace_linear_interpolates_or_holds_the_arm_angle() {
             }
         }
     }
+    println!(
+        "reached without an event: held {held}, interpolated {interpolated}; misses {misses:?}"
+    );
+    assert!(held > 40, "{held} held arms reached without an event");
     assert!(
-        checked > 40 && arrived * 10 >= checked * 9,
-        "{arrived} of {checked}"
+        interpolated > 40 && arrived == interpolated,
+        "{arrived} of {interpolated}"
     );
 }

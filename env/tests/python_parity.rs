@@ -2,6 +2,9 @@
 //! package's parity test, `python/tests/test_parity.py`, which replays the actions through
 //! `dual_arm_env.VecEnv` and requires bit-identical results. The file lands in Cargo's
 //! `CARGO_TARGET_TMPDIR` (`<target>/tmp/python_parity_{vec,single}.json`), where the Python test looks.
+//! Each file carries `source_stamp`, a hash of the sources that made it (`STAMPED_FILES`), which
+//! the Python test recomputes from the tree and requires equal: a file left by an older `cargo
+//! test` fails there instead of being compared with itself.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -28,6 +31,61 @@ const TASK_JOINT_RANGES_DEG: [[f64; 2]; 7] = [
     [-130.0, 130.0],
     [-180.0, 180.0],
 ];
+
+/// What decides the trajectories, relative to the repository: every file under these folders,
+/// and these files. `python/tests/test_parity.py` hashes the same list.
+const STAMPED_DIRS: [&str; 1] = ["env/src"];
+const STAMPED_FILES: [&str; 6] = [
+    "env/Cargo.toml",
+    "env/tests/python_parity.rs",
+    "Cargo.lock",
+    "configs/default.toml",
+    "models/dual_arm.toml",
+    "models/dual_arm.urdf",
+];
+
+/// FNV-1a (64 bit) over each file's repository-relative path (with `/`), a 0 byte, its bytes
+/// and a 0 byte, files in path order. A staleness check, not a security one: a hash that the
+/// Python test can redo in a few lines without a dependency on either side.
+fn source_stamp(repo: &Path) -> String {
+    fn walk(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                walk(&path, out);
+            } else {
+                out.push(path);
+            }
+        }
+    }
+    let mut files = Vec::new();
+    for d in STAMPED_DIRS {
+        walk(&repo.join(d), &mut files);
+    }
+    files.extend(STAMPED_FILES.iter().map(|f| repo.join(f)));
+    let mut named: Vec<(String, std::path::PathBuf)> = files
+        .into_iter()
+        .map(|p| {
+            let rel = p.strip_prefix(repo).unwrap().components();
+            let rel: Vec<_> = rel.map(|c| c.as_os_str().to_str().unwrap()).collect();
+            (rel.join("/"), p)
+        })
+        .collect();
+    named.sort();
+    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |bytes: &[u8]| {
+        for &b in bytes {
+            hash = (hash ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    };
+    for (rel, path) in &named {
+        eat(rel.as_bytes());
+        eat(&[0]);
+        eat(&std::fs::read(path).unwrap());
+        eat(&[0]);
+    }
+    format!("fnv1a64:{hash:016x}")
+}
 
 /// How one environment of the trajectory acts.
 #[derive(Clone, Copy)]
@@ -143,7 +201,9 @@ fn write_trajectory(name: &str, drivers: &[Driver]) -> Counts {
             "round_ended": results.iter().map(|r| r.round_ended).collect::<Vec<_>>(),
         }));
     }
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let out = json!({
+        "source_stamp": source_stamp(&repo),
         "config": std::fs::canonicalize(&path).unwrap(),
         "seed": SEED,
         "num_envs": drivers.len(),

@@ -1,6 +1,7 @@
 """The examples (SB3 SAC, RLlib PPO, ONNX policies) run end to end, briefly (smoke)."""
 
 import csv
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -50,9 +51,18 @@ def test_onnx_policy_runs_an_exported_bundle_in_the_python_env(tmp_path):
         capture_output=True, text=True, timeout=300,
     )
     assert out.returncode == 0, out.stderr
+    rounds = 20
     out = subprocess.run(
-        [sys.executable, str(EXAMPLES / "onnx_policy.py"), str(bundle), "--rounds", "4", "--max-steps", "300"],
+        [sys.executable, str(EXAMPLES / "onnx_policy.py"), str(bundle), "--rounds", str(rounds)],
         capture_output=True, text=True, timeout=300,
     )
     assert out.returncode == 0, out.stderr
-    assert out.stdout.startswith("4 rounds: both reached "), out.stdout
+    match = re.match(rf"{rounds} rounds: both reached (\d+\.\d+), right (\d+\.\d+), left (\d+\.\d+)\n",
+                     out.stdout)
+    assert match, out.stdout
+    both, right, left = map(float, match.groups())
+    # Table 5's tasks (eq. 25 at S = 1, final tolerances, the config's 1 000-cycle timeout): the
+    # README gives 97.6 % success. With p = 0.976, 15 or fewer of 20 has probability 1e-4, so the
+    # floor 0.8 (16 of 20) is stable; weights that do not work reach almost nothing.
+    assert both >= 0.8, out.stdout
+    assert min(right, left) >= both, out.stdout

@@ -1,7 +1,8 @@
 """Python replays the actions of a Rust `VecEnv` trajectory and must get bit-identical results.
 
 The trajectory is written by the Rust test `env/tests/python_parity.rs` (part of `cargo test
---release --workspace`, which the README's test command runs first)."""
+--release --workspace`, which the README's test command runs first). It carries a stamp of the
+sources that made it; a stamp that is not the tree's means the file is stale and fails the test."""
 
 import json
 
@@ -9,14 +10,60 @@ import numpy as np
 import pytest
 
 import dual_arm_env
-from conftest import target_dir
+from conftest import REPO, target_dir
+
+# The list and the hash of `source_stamp` in env/tests/python_parity.rs.
+STAMPED_DIRS = ["env/src"]
+STAMPED_FILES = [
+    "env/Cargo.toml",
+    "env/tests/python_parity.rs",
+    "Cargo.lock",
+    "configs/default.toml",
+    "models/dual_arm.toml",
+    "models/dual_arm.urdf",
+]
+
+
+def source_stamp(repo=REPO):
+    """FNV-1a (64 bit) over each file's relative path, a 0 byte, its bytes, a 0 byte, in path order."""
+    files = [p for d in STAMPED_DIRS for p in (repo / d).rglob("*") if p.is_file()]
+    files += [repo / f for f in STAMPED_FILES]
+    h = 0xCBF29CE484222325
+    for rel, path in sorted((p.relative_to(repo).as_posix(), p) for p in files):
+        for chunk in (rel.encode(), b"\0", path.read_bytes(), b"\0"):
+            for b in chunk:
+                h = ((h ^ b) * 0x100000001B3) & 0xFFFFFFFFFFFFFFFF
+    return f"fnv1a64:{h:016x}"
 
 
 def load(name):
     path = target_dir() / "tmp" / name
     if not path.exists():
         pytest.fail(f"{path} missing: run `cargo test --release --workspace` first (README)")
-    return json.loads(path.read_text())
+    t = json.loads(path.read_text())
+    stamp, now = t.get("source_stamp"), source_stamp()
+    if stamp != now:
+        pytest.fail(f"{path} is stale (stamp {stamp}, sources {now}): rerun `cargo test --release "
+                    "-p dual-arm-env --test python_parity` (README)")
+    return t
+
+
+def test_the_stamp_changes_with_any_stamped_byte(tmp_path):
+    # A copy of the stamped files, then one byte of a source changed: the stamp must change.
+    for rel in STAMPED_DIRS:
+        for p in (REPO / rel).rglob("*"):
+            if p.is_file():
+                q = tmp_path / p.relative_to(REPO)
+                q.parent.mkdir(parents=True, exist_ok=True)
+                q.write_bytes(p.read_bytes())
+    for rel in STAMPED_FILES:
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / rel).write_bytes((REPO / rel).read_bytes())
+    before = source_stamp(tmp_path)
+    assert before == source_stamp()
+    env_rs = tmp_path / "env" / "src" / "env.rs"
+    env_rs.write_bytes(env_rs.read_bytes() + b" ")
+    assert source_stamp(tmp_path) != before
 
 
 def f32(x):
