@@ -82,21 +82,37 @@ fn dir_siblings(dir: &Path) -> (PathBuf, PathBuf, String) {
 
 /// Puts back a directory that a process killed inside [`replace_dir`] left aside: where `dir` is
 /// missing and a `.{name}.old-*` sibling exists (the previous complete version, moved aside just
-/// before the new one was to be renamed in), it is renamed back. Returns whether `dir` exists
-/// afterwards.
+/// before the new one was to be renamed in), it is renamed back; `.{name}.tmp-*` siblings are
+/// removed. Only `dir`'s own siblings: other writers may be filling theirs in the same folder.
+/// Returns whether `dir` exists afterwards.
 pub(crate) fn recover_dir(dir: &Path) -> std::io::Result<bool> {
-    recover_folder(parent_of(dir))?;
+    let name = dir
+        .file_name()
+        .map_or_else(|| "dir".into(), |n| n.to_string_lossy().into_owned());
+    recover(parent_of(dir), Some(&name))?;
     Ok(dir.exists())
 }
 
 /// Cleans up after writers killed inside `folder`: every `.{name}.old-*` is put back as `name`
 /// where `name` is missing (else removed, the newer version being complete), and every
-/// `.{name}.tmp-*` (an incomplete file or directory) is removed. A folder that does not exist is
-/// left alone.
+/// `.{name}.tmp-*` (an incomplete file or directory) is removed. For a folder no one else writes
+/// into (a run directory on resume); a folder that does not exist is left alone.
 pub(crate) fn recover_folder(folder: &Path) -> std::io::Result<()> {
+    recover(folder, None)
+}
+
+/// [`recover_folder`], restricted to the siblings of `only` where given.
+fn recover(folder: &Path, only: Option<&str>) -> std::io::Result<()> {
     if !folder.is_dir() {
         return Ok(());
     }
+    let remove = |path: &Path| {
+        if path.is_dir() {
+            fs::remove_dir_all(path)
+        } else {
+            fs::remove_file(path)
+        }
+    };
     let mut changed = false;
     for entry in fs::read_dir(folder)? {
         let entry = entry?;
@@ -104,25 +120,23 @@ pub(crate) fn recover_folder(folder: &Path) -> std::io::Result<()> {
         let Some(rest) = file_name.strip_prefix('.') else {
             continue;
         };
-        let remove = |path: &Path| {
-            if path.is_dir() {
-                fs::remove_dir_all(path)
-            } else {
-                fs::remove_file(path)
-            }
+        let (name, old) = if let Some((name, _)) = rest.rsplit_once(".old-") {
+            (name, true)
+        } else if let Some((name, _)) = rest.rsplit_once(".tmp-") {
+            (name, false)
+        } else {
+            continue;
         };
-        if let Some((name, _)) = rest.rsplit_once(".old-") {
-            let original = folder.join(name);
-            if original.exists() {
-                remove(&entry.path())?;
-            } else {
-                fs::rename(entry.path(), &original)?;
-            }
-            changed = true;
-        } else if rest.rsplit_once(".tmp-").is_some() {
-            remove(&entry.path())?;
-            changed = true;
+        if only.is_some_and(|only| only != name) {
+            continue;
         }
+        let original = folder.join(name);
+        if old && !original.exists() {
+            fs::rename(entry.path(), &original)?;
+        } else {
+            remove(&entry.path())?;
+        }
+        changed = true;
     }
     if changed {
         sync_path(folder)?;
@@ -222,6 +236,42 @@ mod tests {
         .unwrap();
         assert_eq!(fs::read(target.join("state.json")).unwrap(), b"new");
         assert_eq!(fs::read_dir(&dir).unwrap().count(), 1);
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn writers_into_one_folder_leave_each_other_alone() {
+        let dir = scratch("concurrent");
+        // A stale temporary of another name, as a concurrent writer would have it mid-fill.
+        fs::create_dir_all(dir.join(".other.tmp-1")).unwrap();
+        std::thread::scope(|s| {
+            for name in ["right", "left"] {
+                let target = dir.join(name);
+                s.spawn(move || {
+                    for i in 0..200 {
+                        replace_dir(
+                            &target,
+                            |tmp| fs::write(tmp.join("agent.json"), i.to_string()),
+                            |_, e| e,
+                        )
+                        .unwrap();
+                    }
+                });
+            }
+        });
+        for name in ["right", "left"] {
+            assert_eq!(fs::read(dir.join(name).join("agent.json")).unwrap(), b"199");
+        }
+        assert!(
+            dir.join(".other.tmp-1").exists(),
+            "another name's temporary is kept"
+        );
+        recover_folder(&dir).unwrap();
+        assert_eq!(
+            fs::read_dir(&dir).unwrap().count(),
+            2,
+            "recover_folder sweeps it"
+        );
         fs::remove_dir_all(&dir).unwrap();
     }
 }
