@@ -8,6 +8,7 @@ pub mod hindsight;
 pub mod metrics;
 pub mod plots;
 pub mod policies;
+pub(crate) mod run_config;
 pub mod run_dir;
 pub mod tensorboard;
 pub mod trainer;

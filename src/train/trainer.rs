@@ -27,9 +27,10 @@ use super::error::io_error;
 use super::hindsight::Relabelling;
 use super::metrics::{self, IntervalRow, MetricsLog, RoundRecord};
 use super::plots::write_learning_curves;
+use super::run_config::{resumed_config, with_robot_copy};
 use super::run_dir::{
     CHECKPOINT_DIR, CONFIG_FILE, METRICS_FILE, PLOT_FILE, POLICIES_DIR, ROUNDS_FILE,
-    resumed_config, saved_config_toml, with_robot_copy,
+    saved_config_toml,
 };
 use super::tensorboard::EventWriter;
 use crate::sac::DualAgents;
@@ -389,7 +390,7 @@ impl<'a> Run<'a> {
     fn update(&mut self, hooks: &mut dyn TrainHooks) -> Result<(), TrainError> {
         let t = &self.config.train;
         let step = self.state.step;
-        if step <= t.warmup_steps || step % t.update_every != 0 {
+        if step <= t.warmup_steps || !step.is_multiple_of(t.update_every) {
             return Ok(());
         }
         hooks.before_updates(step, &mut self.agents);
