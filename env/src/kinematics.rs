@@ -168,7 +168,11 @@ impl PoseGeometry {
         limits: &JointLimits,
         test: &MarginTest,
     ) -> bool {
-        let exact = || !(self.margin_rad(position, quat, limits) < test.margin_rad);
+        // A NaN margin counts as kept, as `f64::min` skips it in `margin_rad`'s callers.
+        let exact = || {
+            let m = self.margin_rad(position, quat, limits);
+            m.is_nan() || m >= test.margin_rad
+        };
         let r =
             UnitQuaternion::from_quaternion(Quaternion::new(quat[0], quat[1], quat[2], quat[3]));
         let wrist = position + r * self.wrist_in_tool;
@@ -176,7 +180,7 @@ impl PoseGeometry {
         let d = axis.norm();
         let (l1, l2) = (self.upper_arm_m, self.forearm_m);
         let cos4 = (d * d - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
-        if !(cos4.abs() < 1.0 - COS_BAND) {
+        if cos4.is_nan() || cos4.abs() >= 1.0 - COS_BAND {
             // Out of (or at the edge of) the elbow's reach, or NaN.
             return exact();
         }
@@ -194,7 +198,7 @@ impl PoseGeometry {
         let cos_beta = ((l2 * l2 + d * d - l1 * l1) / (2.0 * l2 * d)).clamp(-1.0, 1.0);
         let end_link = position - wrist;
         let norms = end_link.norm() * d;
-        if !(norms > 0.0) {
+        if norms.is_nan() || norms <= 0.0 {
             return exact();
         }
         let cos_gamma = (end_link.dot(&axis) / norms).clamp(-1.0, 1.0);

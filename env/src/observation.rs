@@ -258,10 +258,7 @@ impl Slerp {
                 (t * self.omega).sin() / self.sin_omega,
             )
         };
-        let mut out = [0.0; 4];
-        for i in 0..4 {
-            out[i] = w0 * self.q0[i] + w1 * self.q1[i];
-        }
+        let out: [f64; 4] = std::array::from_fn(|i| w0 * self.q0[i] + w1 * self.q1[i]);
         let n = dot4(&out, &out).sqrt();
         if n > 0.0 { out.map(|c| c / n) } else { self.q0 }
     }
