@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Runs the Burn criterion benches and ../shared/bench/sac_v1_torch.py alternately (A/B), with the
-# same thread count, and prints per-agent updates/s of each run. The machine is shared: compare
-# medians of several rounds, not single runs.
+# Runs the Burn criterion benches and benches/sac_v1_torch.py (the PyTorch reference) alternately
+# (A/B), with the same thread count, and prints per-agent updates/s of each run. The machine is
+# shared: compare medians of several rounds, not single runs.
 #
 # Usage: benches/compare_with_torch.sh [threads=1] [rounds=3] [sizes="paper small"]
 set -euo pipefail
@@ -9,7 +9,7 @@ cd "$(dirname "$0")/.."
 threads="${1:-1}"
 rounds="${2:-3}"
 sizes="${3:-paper small}"
-torch_bench="${TORCH_BENCH:-../shared/bench/sac_v1_torch.py}"
+torch_bench="${TORCH_BENCH:-benches/sac_v1_torch.py}"
 export RAYON_NUM_THREADS="$threads" OMP_NUM_THREADS="$threads"
 bin=$(cargo bench -p dual-arm-sac --bench sac --no-run 2>&1 | sed -n 's/.*Executable .*(\(.*\)).*/\1/p')
 for round in $(seq "$rounds"); do
