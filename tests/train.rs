@@ -498,13 +498,17 @@ fn resuming_after_a_crash_between_checkpoints_equals_an_uninterrupted_run() {
     std::fs::remove_dir_all(&crashed).unwrap();
 }
 
-/// Every checkpoint leaves a snapshot of both policies in `policies/<step>/`, and
-/// `average_policies` writes a checkpoint whose weights are the snapshots' mean (computed here
-/// from the snapshots themselves, in f64), loadable by the evaluation.
+/// Every checkpoint leaves a snapshot of both policies in `policies/<step>/`, and the run's
+/// `average/` (written by `train` itself, `train.average_window_steps`) is a checkpoint whose
+/// weights are the mean of the snapshots in the window (computed here from the snapshots
+/// themselves, in f64), the one the evaluation takes for the run.
 #[test]
 fn checkpoints_keep_policy_snapshots_and_their_average_is_their_mean() {
+    use dual_arm_sac::evaluate::resolve_checkpoint;
     use dual_arm_sac::sac::PolicyInference;
-    use dual_arm_sac::train::policies::{AverageError, average_policies, snapshot_steps};
+    use dual_arm_sac::train::policies::{
+        AverageError, average_policies, snapshot_steps, write_average,
+    };
     let config = smoke();
     let dir = fresh_dir("snapshots");
     train(
@@ -528,8 +532,9 @@ fn checkpoints_keep_policy_snapshots_and_their_average_is_their_mean() {
             .mlp
             .to_weights()
     };
-    let out = dir.join("averaged");
-    assert_eq!(average_policies(&dir, 100, &out).unwrap(), [150, 300]);
+    // smoke.toml keeps default.toml's 200 000-step window: both snapshots of its 300 steps.
+    assert!(config.train.average_window_steps >= config.train.total_steps);
+    let out = dir.join("average");
     for side in ["right", "left"] {
         let (a, b) = (
             weights(&dir.join("policies/150").join(side)),
@@ -568,12 +573,30 @@ fn checkpoints_keep_policy_snapshots_and_their_average_is_their_mean() {
         let n_biases: usize = a.iter().map(|l| l.bias.len()).sum();
         assert_eq!((weights_checked, biases_checked), (n_weights, n_biases));
     }
-    // The average is a checkpoint the evaluation takes.
+    // The average is a checkpoint the evaluation takes, and the one it takes for the run; the
+    // run's checkpoint folder selects the latest raw policy.
     let loaded = dual_arm_sac::evaluate::SacPlanner::load(
         &out.join("checkpoint"),
         &TrainConfig::load(&out.join("checkpoint/config.toml")).unwrap(),
     );
     assert!(loaded.is_ok(), "{:?}", loaded.err());
+    assert_eq!(resolve_checkpoint(&dir).unwrap(), out.join("checkpoint"));
+    assert_eq!(
+        resolve_checkpoint(&dir.join("checkpoint")).unwrap(),
+        dir.join("checkpoint")
+    );
+    // A window of 100 steps at step 300 holds the last snapshot only: its weights, bit for bit.
+    assert_eq!(write_average(&dir, 300, 100).unwrap(), [300]);
+    for side in ["right", "left"] {
+        assert_eq!(
+            weights(&out.join("checkpoint").join(side)),
+            weights(&dir.join("policies/300").join(side))
+        );
+    }
+    assert_eq!(
+        average_policies(&dir, 100, &dir.join("averaged")).unwrap(),
+        [150, 300]
+    );
     let e = average_policies(&dir, 10_000, &dir.join("none")).unwrap_err();
     assert!(matches!(e, AverageError::Empty { .. }), "{e}");
     assert!(e.to_string().contains("policies"), "{e}");

@@ -1,11 +1,14 @@
 //! `train` killed with SIGKILL at random moments — between checkpoints and inside checkpoint
 //! writes — continues with `--resume` every time, and its metrics and rounds end up equal to an
-//! uninterrupted run's: every write is durable and whole, and resume continues exactly.
+//! uninterrupted run's, and so does the average policy it leaves: every write is durable and
+//! whole, and resume continues exactly.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+use dual_arm_sac::sac::PolicyInference;
+use dual_arm_sac::train::TrainConfig;
 use dual_arm_sac::train::metrics::{IntervalRow, read_metrics};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -127,6 +130,23 @@ fn assert_same_as_whole(run: &Path, whole: &Path, kills: usize) {
         std::fs::read_to_string(whole.join("rounds.csv")).unwrap(),
         "rounds after {kills} kills and resumes"
     );
+    // The deployable policy (the average of the snapshots in its window) too, weight for weight
+    // (the file's parameter ids differ by process): a kill between a checkpoint and its snapshot
+    // must not drop the snapshot from the average.
+    let config = TrainConfig::load(&whole.join("checkpoint/config.toml")).unwrap();
+    for side in ["right", "left"] {
+        let weights = |d: &Path| {
+            PolicyInference::load(d.join("average/checkpoint").join(side), &config.sac)
+                .unwrap()
+                .policy()
+                .mlp
+                .to_weights()
+        };
+        assert!(
+            weights(run) == weights(whole),
+            "{side} average policy after {kills} kills and resumes"
+        );
+    }
     assert_eq!(
         leftovers(run),
         Vec::<String>::new(),

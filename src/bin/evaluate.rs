@@ -39,7 +39,8 @@ struct Args {
     /// Planners (comma-separated or repeated).
     #[arg(long, value_delimiter = ',', required = true)]
     planner: Vec<PlannerArg>,
-    /// Run directory of `train` (or its checkpoint/ folder); required for `sac`.
+    /// Run directory of `train`: its average policy (average/), else its latest checkpoint; give
+    /// RUN/checkpoint for the latest raw policy. Required for `sac`.
     #[arg(long)]
     checkpoint: Option<PathBuf>,
     /// Scenarios (comma-separated or repeated, or `all`).

@@ -13,7 +13,8 @@ use dual_arm_sac::deploy::{ExportOptions, Planner, export_checkpoint};
 #[derive(Parser, Debug)]
 #[command(version, about)]
 struct Args {
-    /// Run directory of `train` (or its checkpoint/ folder).
+    /// Run directory of `train`: its average policy (average/), else its latest checkpoint; give
+    /// RUN/checkpoint for the latest raw policy.
     #[arg(long)]
     checkpoint: PathBuf,
     /// Bundle directory to write (replaced atomically if it is an older bundle).

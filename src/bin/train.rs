@@ -96,6 +96,15 @@ fn run() -> anyhow::Result<()> {
         r.singularity,
         run_dir.join("checkpoint").display()
     );
+    if config.train.average_window_steps > 0 {
+        eprintln!(
+            "deployable policy (the average of the snapshots of the last {} steps): {}; \
+             `evaluate --checkpoint {}` and `export` take it",
+            config.train.average_window_steps,
+            run_dir.join("average").display(),
+            run_dir.display()
+        );
+    }
     Ok(())
 }
 

@@ -12,11 +12,15 @@ use super::EvalError;
 use crate::sac::PolicyInference;
 use crate::train::TrainConfig;
 
-/// The agent folder of a run: `RUN/checkpoint/` if present, else `dir` itself when it holds
-/// `right/`, `left/` and `config.toml`.
+/// The agent folder of a run: its deployable policy `RUN/average/checkpoint/` if present (the
+/// average of the latest snapshots, `train.average_window_steps`), else `RUN/checkpoint/` (the
+/// latest raw policy), else `dir` itself when it holds `right/`, `left/` and `config.toml` (so
+/// `RUN/checkpoint` selects the raw policy of a run that has an average).
 pub fn resolve_checkpoint(dir: &Path) -> Result<PathBuf, EvalError> {
+    use crate::train::run_dir::{AVERAGE_DIR, CHECKPOINT_DIR};
     let candidates = [
-        dir.join(crate::train::run_dir::CHECKPOINT_DIR),
+        dir.join(AVERAGE_DIR).join(CHECKPOINT_DIR),
+        dir.join(CHECKPOINT_DIR),
         dir.to_path_buf(),
     ];
     candidates
@@ -24,7 +28,7 @@ pub fn resolve_checkpoint(dir: &Path) -> Result<PathBuf, EvalError> {
         .find(|d| d.join("config.toml").is_file() && d.join("right").is_dir() && d.join("left").is_dir())
         .ok_or_else(|| EvalError::Checkpoint {
             path: dir.to_path_buf(),
-            message: "no config.toml, right/ and left/ here or in checkpoint/ (give a run directory of `train`)".into(),
+            message: "no config.toml, right/ and left/ here, in average/checkpoint/ or in checkpoint/ (give a run directory of `train`)".into(),
         })
 }
 

@@ -36,6 +36,11 @@ pub struct TrainSection {
     /// times, the target replaced by a pose the arm reached later in the same round (default:
     /// 0, off).
     pub hindsight_relabels: usize,
+    /// At every checkpoint the run writes `average/`, the deployable policy: the mean weights of
+    /// its policy snapshots from this many vector steps before the checkpoint to it, both ends
+    /// included (200 000 at 700 000 steps: the 11 snapshots from 500 000 on, as the shipped
+    /// policy). `evaluate` and `export` take it for the run; 0: none (default: 200 000).
+    pub average_window_steps: u64,
 }
 
 impl Default for TrainSection {
@@ -50,6 +55,7 @@ impl Default for TrainSection {
             log_every: 1_000,
             recent_rounds: 100,
             hindsight_relabels: 0,
+            average_window_steps: 200_000,
         }
     }
 }

@@ -6,6 +6,7 @@ use dual_arm_env::ArmSide;
 
 use super::checkpoint::RunCheckpointError;
 use super::plots::PlotError;
+use super::policies::AverageError;
 use crate::sac::{AgentError, ConfigError};
 
 /// Why training stopped early.
@@ -48,6 +49,9 @@ pub enum TrainError {
     /// The plot could not be drawn.
     #[error(transparent)]
     Plot(#[from] PlotError),
+    /// The deployable policy (`average/`) could not be written.
+    #[error("the average policy: {0}")]
+    Average(#[from] AverageError),
     /// `--resume` on a run with another config.
     #[error("resume {run_dir}: {message}")]
     Resume {

@@ -1,13 +1,17 @@
 //! Policy snapshots and their average. A run keeps both policies of every checkpoint in
-//! `policies/<step>/` (about 0.7 MB per snapshot with 2 × 256 networks); `average_policies`
-//! averages the weights of the snapshots from a step on into a policy-only checkpoint that
-//! `evaluate` and `export` take. Why: updated every second cycle, a policy changes quickly, and
+//! `policies/<step>/` (about 0.7 MB per snapshot with 2 × 256 networks) and, at every
+//! checkpoint, the average of the latest ones in `average/` ([`write_average`],
+//! `train.average_window_steps`), the policy `evaluate` and `export` take for the run;
+//! `average_policies` (also `examples/average_policies`) averages the snapshots from any step on
+//! into such a policy-only run folder. Why: updated every second cycle, a policy changes quickly, and
 //! any one snapshot reaches far fewer tasks than their average (docs/experiments.md).
 
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use super::run_dir::{AGENT_DIRS, CHECKPOINT_DIR, CONFIG_FILE, POLICIES_DIR, ROBOT_DIR};
+use super::run_dir::{
+    AGENT_DIRS, AVERAGE_DIR, CHECKPOINT_DIR, CONFIG_FILE, POLICIES_DIR, ROBOT_DIR,
+};
 use super::{TrainConfig, TrainConfigError};
 use crate::sac::checkpoint::write_policy;
 use crate::sac::{CheckpointError, LayerWeights, Mlp, PolicyInference, PolicyNetwork};
@@ -69,6 +73,29 @@ pub fn keep_snapshot(run_dir: &Path, step: u64) -> std::io::Result<()> {
         },
         |_, e| e,
     )
+}
+
+/// Writes the run's deployable policy `run_dir/average/` durably: the average of its snapshots
+/// at steps `step − window ..= step` ([`average_policies`]). Returns the steps averaged.
+pub fn write_average(run_dir: &Path, step: u64, window: u64) -> Result<Vec<u64>, AverageError> {
+    let mut steps = Vec::new();
+    crate::durable::replace_dir(
+        &run_dir.join(AVERAGE_DIR),
+        |tmp| {
+            steps = average_policies(run_dir, step.saturating_sub(window), tmp)?;
+            Ok(())
+        },
+        |path, source| AverageError::Io {
+            path: path.to_path_buf(),
+            source,
+        },
+    )?;
+    Ok(steps)
+}
+
+/// Whether the run has a policy snapshot at `step`.
+pub fn has_snapshot(run_dir: &Path, step: u64) -> bool {
+    run_dir.join(POLICIES_DIR).join(step.to_string()).is_dir()
 }
 
 /// The snapshot steps of a run, ascending.

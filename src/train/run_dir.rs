@@ -4,7 +4,8 @@
 //!
 //! `<run>/`: `config.toml` (the resolved config), `robot/` (the robot's role map and URDF),
 //! `checkpoint/` (everything `--resume` needs, see [`super::checkpoint`]), `policies/<step>/`
-//! (both policies of every checkpoint), `metrics.csv`, `rounds.csv`, the TensorBoard event file
+//! (both policies of every checkpoint), `average/` (the deployable policy, see
+//! [`super::policies::write_average`]), `metrics.csv`, `rounds.csv`, the TensorBoard event file
 //! and `learning_curves.png`.
 
 use std::path::{Path, PathBuf};
@@ -27,6 +28,9 @@ pub const ROUNDS_FILE: &str = "rounds.csv";
 pub const EVENTS_FILE: &str = "events.out.tfevents.dual-arm-sac";
 /// Folder of a run that holds the policy snapshots.
 pub const POLICIES_DIR: &str = "policies";
+/// Folder of a run that holds the deployable policy: the average of the latest snapshots, a
+/// policy-only run folder of its own (`config.toml`, `robot/`, `checkpoint/`).
+pub const AVERAGE_DIR: &str = "average";
 /// The two agents' folders inside a checkpoint or a policy snapshot.
 pub const AGENT_DIRS: [&str; 2] = ["right", "left"];
 

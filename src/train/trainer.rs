@@ -232,6 +232,11 @@ impl<'a> Run<'a> {
                 metrics::truncate_after_step(&run_dir.join(name), state.step)
                     .map_err(io_error(run_dir))?;
             }
+            // Killed between the checkpoint and its policy snapshot: the snapshot is the
+            // checkpoint's policy, and the average needs it.
+            if !super::policies::has_snapshot(run_dir, state.step) {
+                super::policies::keep_snapshot(run_dir, state.step).map_err(io_error(run_dir))?;
+            }
             (agents, state)
         } else {
             let agents = DualAgents::new(&config.sac, seeds.weights)?;
@@ -469,6 +474,10 @@ impl<'a> Run<'a> {
             &self.config_toml,
         )?;
         super::policies::keep_snapshot(run_dir, s.step).map_err(io_error(run_dir))?;
+        let window = self.config.train.average_window_steps;
+        if window > 0 {
+            super::policies::write_average(run_dir, s.step, window)?;
+        }
         write_learning_curves(&run_dir.join(PLOT_FILE), &self.history)?;
         Ok(())
     }
