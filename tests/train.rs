@@ -602,3 +602,106 @@ fn checkpoints_keep_policy_snapshots_and_their_average_is_their_mean() {
     assert!(e.to_string().contains("policies"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The evaluation during training: one row per checkpoint and scenario in `evaluations.csv`,
+/// each the rates `evaluate` gives the run's average policy of that checkpoint on the
+/// `eval_seed` task lists (recomputed here from the snapshots of the window), and `best/` the
+/// average at the best mean success.
+#[test]
+fn every_checkpoint_evaluates_the_average_policy_on_its_own_task_lists() {
+    use dual_arm_env::config::Scenario;
+    use dual_arm_sac::evaluate::{PlannerKind, SacPlanner, TaskListSpec, evaluate_scenario};
+    use dual_arm_sac::sac::PolicyInference;
+    use dual_arm_sac::train::evaluation::read_evaluations;
+    use dual_arm_sac::train::policies::average_policies;
+    let mut config = smoke();
+    config.train.eval_tasks = 6;
+    let dir = fresh_dir("evaluations");
+    train(
+        &config,
+        &options(&dir, false),
+        &mut dual_arm_sac::train::NoHooks,
+    )
+    .unwrap();
+    let rows = read_evaluations(&dir.join("evaluations.csv")).unwrap();
+    let names = ["random", "fixed-orientation", "collision-prone"];
+    let keys: Vec<(u64, &str)> = rows.iter().map(|r| (r.step, r.scenario.as_str())).collect();
+    let expected: Vec<(u64, &str)> = [150, 300]
+        .into_iter()
+        .flat_map(|s| names.map(|n| (s, n)))
+        .collect();
+    assert_eq!(keys, expected);
+    let robot = Arc::new(DualArmRobot::load(&config.robot.role_map).unwrap());
+    let mut best = (f64::NEG_INFINITY, PathBuf::new());
+    for step in [150, 300] {
+        // The average of that checkpoint, from the snapshots of its window (the whole run: the
+        // window is longer): at 150 the first snapshot alone, at 300 both.
+        let policy = if step == 150 {
+            dir.join("policies/150")
+        } else {
+            let out = dir.join("avg-300");
+            assert_eq!(average_policies(&dir, 0, &out).unwrap(), [150, 300]);
+            out.join("checkpoint")
+        };
+        let sac = SacPlanner::load(&policy, &config).unwrap();
+        let mut mean = 0.0;
+        for (scenario, name) in [
+            Scenario::Random,
+            Scenario::FixedOrientation,
+            Scenario::CollisionProne,
+        ]
+        .into_iter()
+        .zip(names)
+        {
+            let spec = TaskListSpec {
+                scenario,
+                tasks: 6,
+                seed: config.train.eval_seed,
+                range: 1.0,
+                trajectory_tasks: 0,
+                held_escape: 0.0,
+            };
+            let s = evaluate_scenario(&robot, &config.env, spec, &[PlannerKind::Sac], Some(&sac))
+                .unwrap()
+                .summaries[0]
+                .clone();
+            let row = rows
+                .iter()
+                .find(|r| r.step == step && r.scenario == name)
+                .unwrap();
+            assert_eq!(row.tasks, 6);
+            assert_eq!(
+                row.rates,
+                [
+                    s.success_pct,
+                    s.self_collision_pct,
+                    s.joint_limit_pct,
+                    s.reach_pct,
+                    s.singularity_pct
+                ],
+                "step {step} {name}"
+            );
+            mean += s.success_pct / 3.0;
+        }
+        if mean > best.0 {
+            best = (mean, policy);
+        }
+    }
+    // best/ holds the average of the best step's window.
+    let best_policy = best.1;
+    let weights = |d: &Path| {
+        PolicyInference::load(d, &config.sac)
+            .unwrap()
+            .policy()
+            .mlp
+            .to_weights()
+    };
+    for side in ["right", "left"] {
+        assert!(
+            weights(&dir.join("best/checkpoint").join(side)) == weights(&best_policy.join(side)),
+            "best/ is the average of {}",
+            best_policy.display()
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

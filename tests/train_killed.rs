@@ -126,6 +126,11 @@ fn assert_same_as_whole(run: &Path, whole: &Path, kills: usize) {
         "metrics after {kills} kills and resumes"
     );
     assert_eq!(
+        std::fs::read_to_string(run.join("evaluations.csv")).unwrap(),
+        std::fs::read_to_string(whole.join("evaluations.csv")).unwrap(),
+        "evaluations after {kills} kills and resumes"
+    );
+    assert_eq!(
         std::fs::read_to_string(run.join("rounds.csv")).unwrap(),
         std::fs::read_to_string(whole.join("rounds.csv")).unwrap(),
         "rounds after {kills} kills and resumes"

@@ -41,6 +41,12 @@ pub struct TrainSection {
     /// included (200 000 at 700 000 steps: the 11 snapshots from 500 000 on, as the shipped
     /// policy). `evaluate` and `export` take it for the run; 0: none (default: 200 000).
     pub average_window_steps: u64,
+    /// Tasks per scenario of the evaluation at every checkpoint (`evaluations.csv`, TensorBoard
+    /// `eval/…`, `best/`); 0: none (default: 100).
+    pub eval_tasks: usize,
+    /// Seed of that evaluation's task lists: not the README's 0 nor the 1–3 of
+    /// docs/experiments.md, since the best checkpoint is chosen on them (default: 100).
+    pub eval_seed: u64,
 }
 
 impl Default for TrainSection {
@@ -56,6 +62,8 @@ impl Default for TrainSection {
             recent_rounds: 100,
             hindsight_relabels: 0,
             average_window_steps: 200_000,
+            eval_tasks: 100,
+            eval_seed: 100,
         }
     }
 }

@@ -49,6 +49,9 @@ pub enum TrainError {
     /// The plot could not be drawn.
     #[error(transparent)]
     Plot(#[from] PlotError),
+    /// The evaluation during training failed.
+    #[error("evaluation during training: {0}")]
+    Evaluation(#[from] crate::evaluate::EvalError),
     /// The deployable policy (`average/`) could not be written.
     #[error("the average policy: {0}")]
     Average(#[from] AverageError),

@@ -4,6 +4,7 @@
 pub mod checkpoint;
 pub mod config;
 mod error;
+pub mod evaluation;
 pub mod hindsight;
 pub mod metrics;
 pub mod plots;

@@ -5,7 +5,8 @@
 //! `<run>/`: `config.toml` (the resolved config), `robot/` (the robot's role map and URDF),
 //! `checkpoint/` (everything `--resume` needs, see [`super::checkpoint`]), `policies/<step>/`
 //! (both policies of every checkpoint), `average/` (the deployable policy, see
-//! [`super::policies::write_average`]), `metrics.csv`, `rounds.csv`, the TensorBoard event file
+//! [`super::policies::write_average`]), `evaluations.csv` and `best/` (see
+//! [`super::evaluation`]), `metrics.csv`, `rounds.csv`, the TensorBoard event file
 //! and `learning_curves.png`.
 
 use std::path::{Path, PathBuf};
@@ -28,6 +29,10 @@ pub const ROUNDS_FILE: &str = "rounds.csv";
 pub const EVENTS_FILE: &str = "events.out.tfevents.dual-arm-sac";
 /// Folder of a run that holds the policy snapshots.
 pub const POLICIES_DIR: &str = "policies";
+/// The evaluation during training: one row per checkpoint and scenario.
+pub const EVALUATIONS_FILE: &str = "evaluations.csv";
+/// Folder of a run that holds `average/` as it was at the best evaluation so far.
+pub const BEST_DIR: &str = "best";
 /// Folder of a run that holds the deployable policy: the average of the latest snapshots, a
 /// policy-only run folder of its own (`config.toml`, `robot/`, `checkpoint/`).
 pub const AVERAGE_DIR: &str = "average";

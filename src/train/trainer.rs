@@ -24,13 +24,14 @@ use super::checkpoint::{self, IntervalProgress, LoopState};
 use super::config::TrainConfig;
 pub use super::error::TrainError;
 use super::error::io_error;
+use super::evaluation;
 use super::hindsight::Relabelling;
 use super::metrics::{self, IntervalRow, MetricsLog, RoundRecord};
 use super::plots::write_learning_curves;
 use super::run_config::{resumed_config, with_robot_copy};
 use super::run_dir::{
-    CHECKPOINT_DIR, CONFIG_FILE, METRICS_FILE, PLOT_FILE, POLICIES_DIR, ROUNDS_FILE,
-    saved_config_toml,
+    CHECKPOINT_DIR, CONFIG_FILE, EVALUATIONS_FILE, METRICS_FILE, PLOT_FILE, POLICIES_DIR,
+    ROUNDS_FILE, saved_config_toml,
 };
 use super::tensorboard::EventWriter;
 use crate::sac::DualAgents;
@@ -228,7 +229,7 @@ impl<'a> Run<'a> {
             venv.set_curriculum(state.curriculum);
             // Rows written after the checkpoint (a run killed between checkpoints) would be
             // written again by the resumed run: drop them.
-            for name in [METRICS_FILE, ROUNDS_FILE] {
+            for name in [METRICS_FILE, ROUNDS_FILE, EVALUATIONS_FILE] {
                 metrics::truncate_after_step(&run_dir.join(name), state.step)
                     .map_err(io_error(run_dir))?;
             }
@@ -254,7 +255,11 @@ impl<'a> Run<'a> {
             .map_err(io_error(&path))?;
             (agents, state)
         };
-        Self::with_logs(options, config, config_toml, robot, venv, agents, state)
+        let mut run = Self::with_logs(options, config, config_toml, robot, venv, agents, state)?;
+        if options.resume {
+            run.finish_interrupted_checkpoint()?;
+        }
+        Ok(run)
     }
 
     /// The run with its logs opened (appended to on resume), scratch buffers and progress bar.
@@ -478,7 +483,46 @@ impl<'a> Run<'a> {
         if window > 0 {
             super::policies::write_average(run_dir, s.step, window)?;
         }
+        if self.config.train.eval_tasks > 0 {
+            self.evaluate()?;
+        }
         write_learning_curves(&run_dir.join(PLOT_FILE), &self.history)?;
+        Ok(())
+    }
+
+    /// The evaluation at the checkpoint just written ([`super::evaluation`]): its rows into
+    /// `evaluations.csv` and TensorBoard, `best/` where it is the best so far. Once per step: a
+    /// resumed run's checkpoint at the step it was evaluated at is not evaluated again.
+    fn evaluate(&mut self) -> Result<(), TrainError> {
+        let run_dir = &self.options.run_dir;
+        let step = self.state.step;
+        if evaluation::last_step(run_dir)?.is_some_and(|s| s >= step) {
+            return Ok(());
+        }
+        let rows = evaluation::evaluate_run(run_dir, &self.config, &self.robot, step)?;
+        evaluation::record(run_dir, &rows)?;
+        for r in &rows {
+            for (name, v) in evaluation::RATE_NAMES.iter().zip(r.rates) {
+                let tag = format!("eval/{}/{name}", r.scenario);
+                self.events
+                    .scalar(&tag, v as f32, step)
+                    .map_err(io_error(run_dir))?;
+            }
+        }
+        self.events.flush().map_err(io_error(run_dir))
+    }
+
+    /// On resume: what a kill after the checkpoint and before the end of its `checkpoint()` left
+    /// undone — the average of the snapshots, and the checkpoint's evaluation.
+    fn finish_interrupted_checkpoint(&mut self) -> Result<(), TrainError> {
+        let run_dir = &self.options.run_dir;
+        let t = &self.config.train;
+        if t.average_window_steps > 0 {
+            super::policies::write_average(run_dir, self.state.step, t.average_window_steps)?;
+        }
+        if t.eval_tasks > 0 {
+            self.evaluate()?;
+        }
         Ok(())
     }
 }
