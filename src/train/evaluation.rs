@@ -14,6 +14,7 @@ use dual_arm_env::config::Scenario;
 
 use super::config::TrainConfig;
 use super::error::{TrainError, io_error};
+use super::plots::Points;
 use super::run_dir::{AVERAGE_DIR, BEST_DIR, EVALUATIONS_FILE};
 use crate::evaluate::{
     PlannerKind, SacPlanner, TaskListSpec, evaluate_scenario, resolve_checkpoint,
@@ -115,6 +116,24 @@ pub(crate) fn record(run_dir: &Path, rows: &[EvalRow]) -> Result<(), TrainError>
         text.push('\n');
     }
     crate::durable::write_file(&path, text.as_bytes()).map_err(io_error(&path))
+}
+
+/// Each scenario's success (a share in [0, 1]) over the checkpoints, for the learning curves.
+pub(crate) fn success_points(run_dir: &Path) -> Result<Vec<Points>, TrainError> {
+    let path = run_dir.join(EVALUATIONS_FILE);
+    let rows = read_evaluations(&path).map_err(io_error(&path))?;
+    Ok(SCENARIOS
+        .iter()
+        .map(|s| {
+            let points = rows
+                .iter()
+                .filter(|r| r.scenario == s.name())
+                .map(|r| (r.step, r.rates[0] / 100.0))
+                .collect();
+            (format!("evaluation: {} success", s.name()), points)
+        })
+        .filter(|(_, p): &Points| !p.is_empty())
+        .collect())
 }
 
 /// The step of the last row of `evaluations.csv` (None: no file or no row).

@@ -1,4 +1,5 @@
-//! PNG learning curves (plotters): success and event rates, curriculum, losses, over steps.
+//! PNG learning curves (plotters): success and event rates (and the evaluation's success at each
+//! checkpoint), curriculum, losses, over steps.
 
 use std::path::Path;
 use std::sync::Once;
@@ -32,12 +33,23 @@ pub struct PlotError {
 
 type Series<'a> = (&'a str, RGBColor, Box<dyn Fn(&IntervalRow) -> f64 + 'a>);
 
+/// A series of points of its own (not one per metrics row): label and (step, value).
+pub type Points = (String, Vec<(u64, f64)>);
+
+/// Colours of the [`Points`] series, in order.
+const POINT_COLORS: [RGBColor; 3] = [
+    RGBColor(0, 100, 0),
+    RGBColor(120, 0, 0),
+    RGBColor(0, 0, 120),
+];
+
 fn panel(
     area: &DrawingArea<BitMapBackend, plotters::coord::Shift>,
     title: &str,
     rows: &[IntervalRow],
     series: Vec<Series>,
     y_range: Option<(f64, f64)>,
+    points: &[Points],
 ) -> Result<(), Box<dyn std::error::Error>> {
     let x_max = rows.last().map_or(1, |r| r.step).max(1) as f64;
     let (lo, hi) = y_range.unwrap_or_else(|| {
@@ -80,6 +92,15 @@ fn panel(
             .legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2))
             });
+    }
+    for ((name, p), color) in points.iter().zip(POINT_COLORS.iter().cycle()) {
+        let color = *color;
+        let at = |&(s, v): &(u64, f64)| (s as f64, v);
+        chart
+            .draw_series(LineSeries::new(p.iter().map(at), color.stroke_width(1)))?
+            .label(name.as_str())
+            .legend(move |(x, y)| Circle::new((x + 8, y), 3, color.filled()));
+        chart.draw_series(p.iter().map(|q| Circle::new(at(q), 3, color.filled())))?;
     }
     chart
         .configure_series_labels()
@@ -160,8 +181,13 @@ fn reward_series() -> Vec<Series<'static>> {
     ]
 }
 
-/// Writes `learning_curves.png`: rates, curriculum, and both agents' losses.
-pub fn write_learning_curves(path: &Path, rows: &[IntervalRow]) -> Result<(), PlotError> {
+/// Writes `learning_curves.png`: rates (with `evaluations`, shares in [0, 1], on the same panel),
+/// curriculum, and both agents' losses.
+pub fn write_learning_curves(
+    path: &Path,
+    rows: &[IntervalRow],
+    evaluations: &[Points],
+) -> Result<(), PlotError> {
     register_font();
     let err = |e: Box<dyn std::error::Error>| PlotError {
         path: path.display().to_string(),
@@ -177,8 +203,15 @@ pub fn write_learning_curves(path: &Path, rows: &[IntervalRow]) -> Result<(), Pl
         let root = BitMapBackend::new(&tmp, (1200, 1200)).into_drawing_area();
         root.fill(&WHITE)?;
         let areas = root.split_evenly((3, 1));
-        let title = "Recent rounds: success and events (share of rounds)";
-        panel(&areas[0], title, rows, rate_series(), Some((0.0, 1.05)))?;
+        let title = "Recent rounds: success and events (share of rounds); evaluation: success";
+        panel(
+            &areas[0],
+            title,
+            rows,
+            rate_series(),
+            Some((0.0, 1.05)),
+            evaluations,
+        )?;
         let title = "Curriculum: tolerances and task range S";
         panel(
             &areas[1],
@@ -186,9 +219,10 @@ pub fn write_learning_curves(path: &Path, rows: &[IntervalRow]) -> Result<(), Pl
             rows,
             curriculum_series(),
             Some((0.0, 1.05)),
+            &[],
         )?;
         let title = "Mean reward per cycle and entropy";
-        panel(&areas[2], title, rows, reward_series(), None)?;
+        panel(&areas[2], title, rows, reward_series(), None, &[])?;
         root.present()?;
         Ok(())
     };

@@ -486,7 +486,8 @@ impl<'a> Run<'a> {
         if self.config.train.eval_tasks > 0 {
             self.evaluate()?;
         }
-        write_learning_curves(&run_dir.join(PLOT_FILE), &self.history)?;
+        let evaluations = evaluation::success_points(run_dir)?;
+        write_learning_curves(&run_dir.join(PLOT_FILE), &self.history, &evaluations)?;
         Ok(())
     }
 
