@@ -14,7 +14,9 @@ use dual_arm_env::{ArmSide, DualArmRobot};
 use dual_arm_sac::sac::{Agent, AgentWeights, DualAgents, ReplaySet};
 use dual_arm_sac::train::metrics::{IntervalRow, read_metrics};
 use dual_arm_sac::train::tensorboard::read_scalars;
-use dual_arm_sac::train::{TrainConfig, TrainError, TrainHooks, TrainOptions, checkpoint, train};
+use dual_arm_sac::train::{
+    TrainConfig, TrainError, TrainHooks, TrainOptions, TrainSummary, checkpoint, train,
+};
 
 fn smoke() -> TrainConfig {
     TrainConfig::load(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("configs/smoke.toml"))
@@ -25,6 +27,20 @@ fn fresh_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("dual-arm-sac-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     dir
+}
+
+/// The policy weights of an agent folder (`right/` or `left/` of a checkpoint or snapshot).
+fn policy_weights(dir: &Path, config: &TrainConfig) -> Vec<dual_arm_sac::sac::LayerWeights> {
+    dual_arm_sac::sac::PolicyInference::load(dir, &config.sac)
+        .unwrap()
+        .policy()
+        .mlp
+        .to_weights()
+}
+
+/// `train` without hooks.
+fn train_with(config: &TrainConfig, options: &TrainOptions) -> Result<TrainSummary, TrainError> {
+    train(config, options, &mut dual_arm_sac::train::NoHooks)
 }
 
 fn options(dir: &Path, resume: bool) -> TrainOptions {
@@ -40,12 +56,7 @@ fn options(dir: &Path, resume: bool) -> TrainOptions {
 fn smoke_config_trains_end_to_end_and_leaves_every_output() {
     let config = smoke();
     let dir = fresh_dir("smoke");
-    let summary = train(
-        &config,
-        &options(&dir, false),
-        &mut dual_arm_sac::train::NoHooks,
-    )
-    .unwrap();
+    let summary = train_with(&config, &options(&dir, false)).unwrap();
     assert_eq!(summary.steps, config.train.total_steps);
     let expected_updates =
         (config.train.total_steps - config.train.warmup_steps) / config.train.update_every;
@@ -145,12 +156,7 @@ fn resuming_with_hindsight_relabelling_equals_an_uninterrupted_run() {
     );
     let (agents, _) = {
         let dir = fresh_dir("her-count");
-        train(
-            &config,
-            &options(&dir, false),
-            &mut dual_arm_sac::train::NoHooks,
-        )
-        .unwrap();
+        train_with(&config, &options(&dir, false)).unwrap();
         let loaded = checkpoint::load(&dir.join("checkpoint"), &config.sac).unwrap();
         std::fs::remove_dir_all(&dir).unwrap();
         loaded
@@ -172,28 +178,13 @@ fn resume_equals_whole(
 ) -> (checkpoint::LoopState, AgentWeights) {
     let config = config.clone();
     let whole = fresh_dir(whole);
-    train(
-        &config,
-        &options(&whole, false),
-        &mut dual_arm_sac::train::NoHooks,
-    )
-    .unwrap();
+    train_with(&config, &options(&whole, false)).unwrap();
 
     let split = fresh_dir(split);
     let mut first_half = config.clone();
     first_half.train.total_steps = config.train.total_steps / 2;
-    train(
-        &first_half,
-        &options(&split, false),
-        &mut dual_arm_sac::train::NoHooks,
-    )
-    .unwrap();
-    train(
-        &config,
-        &options(&split, true),
-        &mut dual_arm_sac::train::NoHooks,
-    )
-    .unwrap();
+    train_with(&first_half, &options(&split, false)).unwrap();
+    train_with(&config, &options(&split, true)).unwrap();
 
     let (a, sa) = checkpoint::load(&whole.join("checkpoint"), &config.sac).unwrap();
     let (b, sb) = checkpoint::load(&split.join("checkpoint"), &config.sac).unwrap();
@@ -293,12 +284,7 @@ struct Replayed {
 /// flag comes back and that every transition is accounted for.
 fn replay_matches_the_environment(config: &TrainConfig, name: &str) -> Replayed {
     let dir = fresh_dir(name);
-    train(
-        config,
-        &options(&dir, false),
-        &mut dual_arm_sac::train::NoHooks,
-    )
-    .unwrap();
+    train_with(config, &options(&dir, false)).unwrap();
     let (agents, state) = checkpoint::load(&dir.join("checkpoint"), &config.sac).unwrap();
     let robot = Arc::new(DualArmRobot::load(&config.robot.role_map).unwrap());
     let mut venv = VecEnv::new(robot, &config.env, config.train.seed).unwrap();
@@ -457,12 +443,7 @@ impl TrainHooks for CrashAt {
 fn resuming_after_a_crash_between_checkpoints_equals_an_uninterrupted_run() {
     let config = smoke();
     let whole = fresh_dir("crash-whole");
-    train(
-        &config,
-        &options(&whole, false),
-        &mut dual_arm_sac::train::NoHooks,
-    )
-    .unwrap();
+    train_with(&config, &options(&whole, false)).unwrap();
 
     let crashed = fresh_dir("crash-split");
     // Checkpoint at 150; metric rows up to 250 are on disk when the run dies at 254.
@@ -472,12 +453,7 @@ fn resuming_after_a_crash_between_checkpoints_equals_an_uninterrupted_run() {
     assert!(crash.is_err(), "the hook must stop the run");
     let rows_before = read_metrics(&crashed.join("metrics.csv")).unwrap();
     assert_eq!(rows_before.last().unwrap().step, 250);
-    train(
-        &config,
-        &options(&crashed, true),
-        &mut dual_arm_sac::train::NoHooks,
-    )
-    .unwrap();
+    train_with(&config, &options(&crashed, true)).unwrap();
 
     let (a, b) = (
         read_metrics(&whole.join("metrics.csv")).unwrap(),
@@ -499,24 +475,19 @@ fn resuming_after_a_crash_between_checkpoints_equals_an_uninterrupted_run() {
 }
 
 /// Every checkpoint leaves a snapshot of both policies in `policies/<step>/`, and the run's
-/// `average/` (written by `train` itself, `train.average_window_steps`) is a checkpoint whose
+/// `average/` (written by `train` itself, `train.average_window_share`) is a checkpoint whose
 /// weights are the mean of the snapshots in the window (computed here from the snapshots
 /// themselves, in f64), the one the evaluation takes for the run.
 #[test]
 fn checkpoints_keep_policy_snapshots_and_their_average_is_their_mean() {
     use dual_arm_sac::evaluate::resolve_checkpoint;
-    use dual_arm_sac::sac::PolicyInference;
     use dual_arm_sac::train::policies::{
         AverageError, average_policies, snapshot_steps, write_average,
     };
-    let config = smoke();
+    let mut config = smoke();
+    config.train.average_window_share = 1.0;
     let dir = fresh_dir("snapshots");
-    train(
-        &config,
-        &options(&dir, false),
-        &mut dual_arm_sac::train::NoHooks,
-    )
-    .unwrap();
+    train_with(&config, &options(&dir, false)).unwrap();
     assert_eq!(snapshot_steps(&dir).unwrap(), [150, 300]);
     for side in ["right", "left"] {
         assert_eq!(
@@ -525,15 +496,9 @@ fn checkpoints_keep_policy_snapshots_and_their_average_is_their_mean() {
             "the last snapshot is the checkpoint's policy"
         );
     }
-    let weights = |d: &Path| {
-        PolicyInference::load(d, &config.sac)
-            .unwrap()
-            .policy()
-            .mlp
-            .to_weights()
-    };
-    // smoke.toml keeps default.toml's 200 000-step window: both snapshots of its 300 steps.
-    assert!(config.train.average_window_steps >= config.train.total_steps);
+    let weights = |d: &Path| policy_weights(d, &config);
+    // The whole run's window: both snapshots of its 300 steps.
+    assert_eq!(config.train.average_window_share, 1.0);
     let out = dir.join("average");
     for side in ["right", "left"] {
         let (a, b) = (
@@ -586,7 +551,7 @@ fn checkpoints_keep_policy_snapshots_and_their_average_is_their_mean() {
         dir.join("checkpoint")
     );
     // A window of 100 steps at step 300 holds the last snapshot only: its weights, bit for bit.
-    assert_eq!(write_average(&dir, 300, 100).unwrap(), [300]);
+    assert_eq!(write_average(&dir, 300, 0.3).unwrap(), [300]);
     for side in ["right", "left"] {
         assert_eq!(
             weights(&out.join("checkpoint").join(side)),
@@ -611,18 +576,14 @@ fn checkpoints_keep_policy_snapshots_and_their_average_is_their_mean() {
 fn every_checkpoint_evaluates_the_average_policy_on_its_own_task_lists() {
     use dual_arm_env::config::Scenario;
     use dual_arm_sac::evaluate::{PlannerKind, SacPlanner, TaskListSpec, evaluate_scenario};
-    use dual_arm_sac::sac::PolicyInference;
     use dual_arm_sac::train::evaluation::read_evaluations;
     use dual_arm_sac::train::policies::average_policies;
     let mut config = smoke();
     config.train.eval_tasks = 6;
+    // The whole run's window, so that the average at 300 is of two snapshots.
+    config.train.average_window_share = 1.0;
     let dir = fresh_dir("evaluations");
-    train(
-        &config,
-        &options(&dir, false),
-        &mut dual_arm_sac::train::NoHooks,
-    )
-    .unwrap();
+    train_with(&config, &options(&dir, false)).unwrap();
     let rows = read_evaluations(&dir.join("evaluations.csv")).unwrap();
     let names = ["random", "fixed-orientation", "collision-prone"];
     let keys: Vec<(u64, &str)> = rows.iter().map(|r| (r.step, r.scenario.as_str())).collect();
@@ -634,8 +595,8 @@ fn every_checkpoint_evaluates_the_average_policy_on_its_own_task_lists() {
     let robot = Arc::new(DualArmRobot::load(&config.robot.role_map).unwrap());
     let mut best = (f64::NEG_INFINITY, PathBuf::new());
     for step in [150, 300] {
-        // The average of that checkpoint, from the snapshots of its window (the whole run: the
-        // window is longer): at 150 the first snapshot alone, at 300 both.
+        // The average of that checkpoint, from the snapshots of its window (the whole run): at
+        // 150 the first snapshot alone, at 300 both.
         let policy = if step == 150 {
             dir.join("policies/150")
         } else {
@@ -689,13 +650,7 @@ fn every_checkpoint_evaluates_the_average_policy_on_its_own_task_lists() {
     }
     // best/ holds the average of the best step's window.
     let best_policy = best.1;
-    let weights = |d: &Path| {
-        PolicyInference::load(d, &config.sac)
-            .unwrap()
-            .policy()
-            .mlp
-            .to_weights()
-    };
+    let weights = |d: &Path| policy_weights(d, &config);
     for side in ["right", "left"] {
         assert!(
             weights(&dir.join("best/checkpoint").join(side)) == weights(&best_policy.join(side)),

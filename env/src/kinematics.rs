@@ -50,17 +50,33 @@ impl PoseGeometry {
         self.margin_rad(position, quat, limits) >= 0.0
     }
 
-    /// How far (rad) joints 4 and 6 stay inside their limits at the best arm angle for this
-    /// tool pose (the smaller of the two; negative outside, −π where the wrist is out of the
-    /// elbow's reach). See [`Self::reachable`].
-    pub fn margin_rad(&self, position: &Point3<f64>, quat: &[f64; 4], limits: &JointLimits) -> f64 {
+    /// The shoulder–elbow–wrist triangle of a tool pose: the wrist point, the shoulder–wrist
+    /// axis, its length and cos θ4 (law of cosines; outside [−1, 1] out of the elbow's reach).
+    fn elbow_triangle(
+        &self,
+        position: &Point3<f64>,
+        quat: &[f64; 4],
+    ) -> (Point3<f64>, Vector3<f64>, f64, f64) {
         let r =
             UnitQuaternion::from_quaternion(Quaternion::new(quat[0], quat[1], quat[2], quat[3]));
         let wrist = position + r * self.wrist_in_tool;
         let axis = wrist - self.shoulder;
         let d = axis.norm();
         let (l1, l2) = (self.upper_arm_m, self.forearm_m);
-        let cos4 = (d * d - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
+        (
+            wrist,
+            axis,
+            d,
+            (d * d - l1 * l1 - l2 * l2) / (2.0 * l1 * l2),
+        )
+    }
+
+    /// How far (rad) joints 4 and 6 stay inside their limits at the best arm angle for this
+    /// tool pose (the smaller of the two; negative outside, −π where the wrist is out of the
+    /// elbow's reach). See [`Self::reachable`].
+    pub fn margin_rad(&self, position: &Point3<f64>, quat: &[f64; 4], limits: &JointLimits) -> f64 {
+        let (wrist, axis, d, cos4) = self.elbow_triangle(position, quat);
+        let (l1, l2) = (self.upper_arm_m, self.forearm_m);
         if !(-1.0..=1.0).contains(&cos4) {
             return -PI;
         }
@@ -173,13 +189,8 @@ impl PoseGeometry {
             let m = self.margin_rad(position, quat, limits);
             m.is_nan() || m >= test.margin_rad
         };
-        let r =
-            UnitQuaternion::from_quaternion(Quaternion::new(quat[0], quat[1], quat[2], quat[3]));
-        let wrist = position + r * self.wrist_in_tool;
-        let axis = wrist - self.shoulder;
-        let d = axis.norm();
+        let (wrist, axis, d, cos4) = self.elbow_triangle(position, quat);
         let (l1, l2) = (self.upper_arm_m, self.forearm_m);
-        let cos4 = (d * d - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
         if cos4.is_nan() || cos4.abs() >= 1.0 - COS_BAND {
             // Out of (or at the edge of) the elbow's reach, or NaN.
             return exact();
@@ -287,6 +298,17 @@ impl ArmModel {
     }
 }
 
+/// Joint limits of the shipped arm's kind (joints 4 and 6 bounded), for unit tests.
+#[cfg(test)]
+pub(crate) fn test_limits() -> JointLimits {
+    let deg = PI / 180.0;
+    JointLimits {
+        lower_rad: [-PI, -30.0 * deg, -PI, 5.0 * deg, -PI, -130.0 * deg, -PI],
+        upper_rad: [PI, 210.0 * deg, PI, 175.0 * deg, PI, 130.0 * deg, PI],
+        continuous: [true, false, true, false, true, false, true],
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -303,11 +325,7 @@ mod tests {
             forearm_m: 0.3,
         };
         let deg = PI / 180.0;
-        let limits = JointLimits {
-            lower_rad: [-PI, -30.0 * deg, -PI, 5.0 * deg, -PI, -130.0 * deg, -PI],
-            upper_rad: [PI, 210.0 * deg, PI, 175.0 * deg, PI, 130.0 * deg, PI],
-            continuous: [true, false, true, false, true, false, true],
-        };
+        let limits = test_limits();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         let mut counts = [0usize; 2];
         for margin in [-0.5, 0.0, 5.0 * deg, 0.5, 1.6, 2.5] {

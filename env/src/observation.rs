@@ -602,13 +602,7 @@ mod tests {
             upper_arm_m: 0.35,
             forearm_m: 0.3,
         };
-        use std::f64::consts::PI;
-        let deg = PI / 180.0;
-        let limits = JointLimits {
-            lower_rad: [-PI, -30.0 * deg, -PI, 5.0 * deg, -PI, -130.0 * deg, -PI],
-            upper_rad: [PI, 210.0 * deg, PI, 175.0 * deg, PI, 130.0 * deg, PI],
-            continuous: [true, false, true, false, true, false, true],
-        };
+        let limits = crate::kinematics::test_limits();
         let theta = [0.0; 7];
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
         let quat = |rng: &mut rand_chacha::ChaCha8Rng| {

@@ -96,11 +96,11 @@ fn run() -> anyhow::Result<()> {
         r.singularity,
         run_dir.join("checkpoint").display()
     );
-    if config.train.average_window_steps > 0 {
+    if config.train.average_window_share > 0.0 {
         eprintln!(
-            "deployable policy (the average of the snapshots of the last {} steps): {}; \
+            "deployable policy (the average of the snapshots of the last {} % of the steps): {}; \
              `evaluate --checkpoint {}` and `export` take it",
-            config.train.average_window_steps,
+            100.0 * config.train.average_window_share,
             run_dir.join("average").display(),
             run_dir.display()
         );

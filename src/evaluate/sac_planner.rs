@@ -13,7 +13,7 @@ use crate::sac::PolicyInference;
 use crate::train::TrainConfig;
 
 /// The agent folder of a run: its deployable policy `RUN/average/checkpoint/` if present (the
-/// average of the latest snapshots, `train.average_window_steps`), else `RUN/checkpoint/` (the
+/// average of the latest snapshots, `train.average_window_share`), else `RUN/checkpoint/` (the
 /// latest raw policy), else `dir` itself when it holds `right/`, `left/` and `config.toml` (so
 /// `RUN/checkpoint` selects the raw policy of a run that has an average).
 pub fn resolve_checkpoint(dir: &Path) -> Result<PathBuf, EvalError> {

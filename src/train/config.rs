@@ -37,10 +37,10 @@ pub struct TrainSection {
     /// 0, off).
     pub hindsight_relabels: usize,
     /// At every checkpoint the run writes `average/`, the deployable policy: the mean weights of
-    /// its policy snapshots from this many vector steps before the checkpoint to it, both ends
-    /// included (200 000 at 700 000 steps: the 11 snapshots from 500 000 on, as the shipped
-    /// policy). `evaluate` and `export` take it for the run; 0: none (default: 200 000).
-    pub average_window_steps: u64,
+    /// its policy snapshots of the last this share of the steps done, the checkpoint's included
+    /// (0.3 at 700 000 steps: the 11 snapshots from 500 000 on, as the shipped policy; at 104 000
+    /// the 3 from 80 000 on). `evaluate` and `export` take it for the run; 0: none (default: 0.3).
+    pub average_window_share: f64,
     /// Tasks per scenario of the evaluation at every checkpoint (`evaluations.csv`, TensorBoard
     /// `eval/…`, `best/`); 0: none (default: 100).
     pub eval_tasks: usize,
@@ -61,7 +61,7 @@ impl Default for TrainSection {
             log_every: 1_000,
             recent_rounds: 100,
             hindsight_relabels: 0,
-            average_window_steps: 200_000,
+            average_window_share: 0.3,
             eval_tasks: 100,
             eval_seed: 100,
         }
@@ -147,6 +147,12 @@ impl TrainConfig {
             if v == 0 {
                 return Err(format!("train.{key} = 0: must be at least 1"));
             }
+        }
+        if !(0.0..=1.0).contains(&t.average_window_share) {
+            return Err(format!(
+                "train.average_window_share = {}: must be a share from 0 (no average) to 1 (the whole run)",
+                t.average_window_share
+            ));
         }
         if t.recent_rounds == 0 {
             return Err("train.recent_rounds = 0: must be at least 1".to_string());

@@ -1,7 +1,7 @@
 //! Policy snapshots and their average. A run keeps both policies of every checkpoint in
 //! `policies/<step>/` (about 0.7 MB per snapshot with 2 × 256 networks) and, at every
 //! checkpoint, the average of the latest ones in `average/` ([`write_average`],
-//! `train.average_window_steps`), the policy `evaluate` and `export` take for the run;
+//! `train.average_window_share`), the policy `evaluate` and `export` take for the run;
 //! `average_policies` (also `examples/average_policies`) averages the snapshots from any step on
 //! into such a policy-only run folder. Why: updated every second cycle, a policy changes quickly, and
 //! any one snapshot reaches far fewer tasks than their average (docs/experiments.md).
@@ -75,14 +75,19 @@ pub fn keep_snapshot(run_dir: &Path, step: u64) -> std::io::Result<()> {
     )
 }
 
+/// The first step of the average at `step`: the last `share` of the steps done.
+pub fn average_from(step: u64, share: f64) -> u64 {
+    step - ((share.clamp(0.0, 1.0) * step as f64) as u64).min(step)
+}
+
 /// Writes the run's deployable policy `run_dir/average/` durably: the average of its snapshots
-/// at steps `step − window ..= step` ([`average_policies`]). Returns the steps averaged.
-pub fn write_average(run_dir: &Path, step: u64, window: u64) -> Result<Vec<u64>, AverageError> {
+/// from [`average_from`] to `step` ([`average_policies`]). Returns the steps averaged.
+pub fn write_average(run_dir: &Path, step: u64, share: f64) -> Result<Vec<u64>, AverageError> {
     let mut steps = Vec::new();
     crate::durable::replace_dir(
         &run_dir.join(AVERAGE_DIR),
         |tmp| {
-            steps = average_policies(run_dir, step.saturating_sub(window), tmp)?;
+            steps = average_policies(run_dir, average_from(step, share), tmp)?;
             Ok(())
         },
         |path, source| AverageError::Io {
@@ -180,4 +185,19 @@ pub fn average_policies(run_dir: &Path, from: u64, out: &Path) -> Result<Vec<u64
         .map_err(io(&p))?;
     }
     Ok(steps)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::average_from;
+
+    /// The shipped window at the end of the default run, and the early stop of issue 28.
+    #[test]
+    fn the_window_is_the_last_share_of_the_steps() {
+        assert_eq!(average_from(700_000, 0.3), 490_000); // snapshots 500 000 … 700 000
+        assert_eq!(average_from(104_000, 0.3), 72_800); // 80 000, 100 000, 104 000
+        assert_eq!(average_from(300, 1.0), 0);
+        assert_eq!(average_from(300, 0.0), 300); // the checkpoint's own snapshot only
+        assert_eq!(average_from(0, 0.3), 0);
+    }
 }

@@ -479,9 +479,9 @@ impl<'a> Run<'a> {
             &self.config_toml,
         )?;
         super::policies::keep_snapshot(run_dir, s.step).map_err(io_error(run_dir))?;
-        let window = self.config.train.average_window_steps;
-        if window > 0 {
-            super::policies::write_average(run_dir, s.step, window)?;
+        let share = self.config.train.average_window_share;
+        if share > 0.0 {
+            super::policies::write_average(run_dir, s.step, share)?;
         }
         if self.config.train.eval_tasks > 0 {
             self.evaluate()?;
@@ -518,8 +518,8 @@ impl<'a> Run<'a> {
     fn finish_interrupted_checkpoint(&mut self) -> Result<(), TrainError> {
         let run_dir = &self.options.run_dir;
         let t = &self.config.train;
-        if t.average_window_steps > 0 {
-            super::policies::write_average(run_dir, self.state.step, t.average_window_steps)?;
+        if t.average_window_share > 0.0 {
+            super::policies::write_average(run_dir, self.state.step, t.average_window_share)?;
         }
         if t.eval_tasks > 0 {
             self.evaluate()?;
