@@ -24,7 +24,15 @@ fn the_shipped_default_policy_loads_and_runs_an_evaluation() {
     let summary = &results.scenarios[0].summaries[0];
     assert_eq!(summary.tasks, 3);
     assert!(summary.mean_cycle_time_ms.is_finite() && summary.mean_cycle_time_ms > 0.0);
-    assert!(out.join("results.json").is_file());
+    // results.json names the agent folder the run directory resolved to (no average/ here).
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    assert_eq!(
+        json["policy"].as_str().unwrap(),
+        root.join("checkpoints/default-cpu/checkpoint")
+            .display()
+            .to_string()
+    );
     std::fs::remove_dir_all(&out).unwrap();
 }
 

@@ -137,6 +137,12 @@ fn run() -> Result<()> {
         plot_tasks: args.plot_tasks,
         held_escape: args.held_escape,
     };
+    if let Some(dir) = &options.checkpoint
+        && let Ok(policy) = dual_arm_sac::evaluate::resolve_checkpoint(dir)
+    {
+        // Which of a run's policies: its average, else its latest checkpoint.
+        eprintln!("sac policy: {}", policy.display());
+    }
     let started = Instant::now();
     let results = evaluate(&options).context("evaluation failed")?;
     print!("{}", markdown_tables(&results, &options));

@@ -113,6 +113,9 @@ struct JsonResults<'a> {
     max_steps: usize,
     held_escape: f64,
     checkpoint: Option<String>,
+    /// The agent folder `checkpoint` resolved to (a run's `average/checkpoint`, else its
+    /// `checkpoint`).
+    policy: Option<String>,
     scenarios: Vec<JsonScenario<'a>>,
 }
 
@@ -144,6 +147,11 @@ pub fn write_results(
         max_steps: results.env.max_steps,
         held_escape: options.held_escape,
         checkpoint: options.checkpoint.as_ref().map(|p| p.display().to_string()),
+        policy: options
+            .checkpoint
+            .as_deref()
+            .and_then(|p| super::resolve_checkpoint(p).ok())
+            .map(|p| p.display().to_string()),
         scenarios: results
             .scenarios
             .iter()
