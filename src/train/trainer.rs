@@ -502,6 +502,15 @@ impl<'a> Run<'a> {
         }
         let rows = evaluation::evaluate_run(run_dir, &self.config, &self.robot, step)?;
         evaluation::record(run_dir, &rows)?;
+        // Above the progress bar (a hidden bar prints nothing): the policy's real quality.
+        let rates: Vec<String> = rows
+            .iter()
+            .map(|r| format!("{} {:.0} / {:.0}", r.scenario, r.rates[0], r.rates[1]))
+            .collect();
+        self.bar.println(format!(
+            "step {step}: evaluation success / self-collision % {}",
+            rates.join(", ")
+        ));
         for r in &rows {
             for (name, v) in evaluation::RATE_NAMES.iter().zip(r.rates) {
                 let tag = format!("eval/{}/{name}", r.scenario);
