@@ -550,6 +550,17 @@ fn checkpoints_keep_policy_snapshots_and_their_average_is_their_mean() {
         resolve_checkpoint(&dir.join("checkpoint")).unwrap(),
         dir.join("checkpoint")
     );
+    // So does the export, and its manifest says so.
+    let bundle = dual_arm_sac::deploy::export_checkpoint(
+        &dir,
+        &dir.join("bundle"),
+        &dual_arm_sac::deploy::ExportOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(
+        bundle.source_checkpoint,
+        out.join("checkpoint").display().to_string()
+    );
     // A window of 100 steps at step 300 holds the last snapshot only: its weights, bit for bit.
     assert_eq!(write_average(&dir, 300, 0.3).unwrap(), [300]);
     for side in ["right", "left"] {

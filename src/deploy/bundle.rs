@@ -52,8 +52,9 @@ fn checkpoint_err(path: &Path, message: impl Into<String>) -> DeployError {
     }
 }
 
-/// Exports a training checkpoint (a run directory of `train` or its `checkpoint/` folder) to the
-/// bundle directory `out` (replaced atomically if it is an older bundle).
+/// Exports a training checkpoint (a run directory of `train`, whose `average/` policy it takes
+/// where there is one, or an agent folder such as its `checkpoint/`) to the bundle directory
+/// `out` (replaced atomically if it is an older bundle).
 pub fn export_checkpoint(
     checkpoint: &Path,
     out: &Path,
@@ -69,7 +70,7 @@ pub fn export_checkpoint(
     export_policies(
         [&right, &left],
         &config,
-        &checkpoint.display().to_string(),
+        &dir.display().to_string(),
         out,
         options,
     )

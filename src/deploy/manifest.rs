@@ -34,7 +34,7 @@ pub struct Manifest {
     pub crate_version: String,
     /// Creation time, UTC, RFC 3339 (`2025-01-31T12:00:00Z`).
     pub created_utc: String,
-    /// The checkpoint folder it was exported from, as given.
+    /// The agent folder it was exported from (a run's `average/checkpoint` where it has one).
     pub source_checkpoint: String,
     /// The robot the policies were trained for.
     pub robot: RobotSection,
