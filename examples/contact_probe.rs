@@ -16,12 +16,11 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use anyhow::Context;
-use burn::prelude::*;
 use dual_arm_env::config::{EnvConfig, Scenario};
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::DualArmEnv;
 use dual_arm_env::{ArmSide, DualArmRobot};
-use dual_arm_sac::sac::{Agent, SoftQNetwork};
+use dual_arm_sac::sac::{CriticSnapshot, DualAgents};
 use dual_arm_sac::train::TrainConfig;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -33,47 +32,17 @@ const SAMPLES: usize = 256;
 /// A control state has no contact of its arm within this many cycles either side.
 const CLEAR: usize = 30;
 
-/// One agent's twin critics without autodiff (a graph per forward would pile up otherwise).
-struct Critics {
-    q1: SoftQNetwork,
-    q2: SoftQNetwork,
-    device: Device,
-}
-
-impl Critics {
-    fn of(agent: &Agent) -> Self {
-        let nets = agent.networks();
-        Self {
-            q1: nets.q1.valid(),
-            q2: nets.q2.valid(),
-            device: agent.device().clone(),
-        }
-    }
-}
-
-/// min(Q1, Q2) of `obs` with each of `rows`.
-fn min_q(critics: &Critics, obs: &[f32], rows: &[[f32; 8]]) -> Vec<f32> {
-    let n = rows.len();
-    let o: Vec<f32> = (0..n).flat_map(|_| obs.iter().copied()).collect();
-    let a: Vec<f32> = rows.iter().flatten().copied().collect();
-    let dev = &critics.device;
-    let ot = Tensor::<2>::from_data(TensorData::new(o, [n, obs.len()]), dev);
-    let at = Tensor::<2>::from_data(TensorData::new(a, [n, 8]), dev);
-    critics
-        .q1
-        .forward(ot.clone(), at.clone())
-        .min_pair(critics.q2.forward(ot, at))
-        .into_data()
-        .try_to_vec::<f32>()
-        .expect("f32 Q values")
-}
-
 /// At one state: the share of random actions with a higher min Q than the policy's, and the
 /// best random action's margin over it.
-fn compare(critics: &Critics, obs: &[f32], action: &[f32; 8], rng: &mut ChaCha8Rng) -> (f64, f64) {
-    let mut rows = vec![*action];
-    rows.extend((0..SAMPLES).map(|_| std::array::from_fn(|_| rng.random_range(-1.0..=1.0))));
-    let q = min_q(critics, obs, &rows);
+fn compare(
+    critics: &CriticSnapshot,
+    obs: &[f32],
+    action: &[f32; 8],
+    rng: &mut ChaCha8Rng,
+) -> (f64, f64) {
+    let mut rows = action.to_vec();
+    rows.extend((0..SAMPLES * 8).map(|_| rng.random_range(-1.0f32..=1.0)));
+    let q = critics.min_q(obs, &rows);
     let better = q[1..].iter().filter(|&&v| v > q[0]).count();
     let best = q[1..].iter().copied().fold(f32::NEG_INFINITY, f32::max);
     (better as f64 / SAMPLES as f64, f64::from(best - q[0]))
@@ -108,16 +77,10 @@ fn main() -> anyhow::Result<()> {
     let ck = run.join("checkpoint");
     let config = TrainConfig::load(&ck.join("config.toml"))?;
     let robot = Arc::new(DualArmRobot::load(&config.robot.role_map)?);
-    let load = |side: &str| {
-        Agent::load(ck.join(side), &config.sac).with_context(|| {
-            format!(
-                "{}: a run checkpoint with Q networks",
-                ck.join(side).display()
-            )
-        })
-    };
-    let agents = [load("right")?, load("left")?];
-    let critics = [Critics::of(&agents[0]), Critics::of(&agents[1])];
+    let agents = DualAgents::load(&ck, &config.sac)
+        .with_context(|| format!("{}: a run checkpoint with Q networks", ck.display()))?;
+    let agents = [agents.right, agents.left];
+    let critics = [agents[0].critics(), agents[1].critics()];
     let env_config = EnvConfig {
         scenario: Scenario::CollisionProne,
         ..config.env.clone()

@@ -14,11 +14,10 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use anyhow::Context;
-use burn::prelude::*;
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::DualArmEnv;
 use dual_arm_env::{ArmSide, DualArmRobot};
-use dual_arm_sac::sac::Agent;
+use dual_arm_sac::sac::{CriticSnapshot, DualAgents};
 use dual_arm_sac::train::TrainConfig;
 use nalgebra::Vector3;
 use rand::SeedableRng;
@@ -29,26 +28,14 @@ const PROBE_EVERY: usize = 7;
 /// Finite-difference step of the critics' action gradient.
 const H: f32 = 0.1;
 
-/// min(Q1, Q2) of `obs` with the actions of `rows` (`[n, 8]`).
-fn min_q(agent: &Agent, obs: &[f32], rows: &[[f32; 8]]) -> Vec<f32> {
-    let n = rows.len();
-    let o: Vec<f32> = (0..n).flat_map(|_| obs.iter().copied()).collect();
-    let a: Vec<f32> = rows.iter().flatten().copied().collect();
-    let dev = agent.device();
-    let ot = Tensor::<2>::from_data(TensorData::new(o, [n, obs.len()]), dev);
-    let at = Tensor::<2>::from_data(TensorData::new(a, [n, 8]), dev);
-    let nets = agent.networks();
-    nets.q1
-        .forward(ot.clone(), at.clone())
-        .min_pair(nets.q2.forward(ot, at))
-        .into_data()
-        .try_to_vec::<f32>()
-        .expect("f32 Q values")
-}
-
 /// The critics at one state: Q(toward) − Q(away) with the position action a unit vector, and
 /// the cosine between their position gradient at `action` and the direction to the target `u`.
-fn critic_heading(agent: &Agent, obs: &[f32], action: &[f32; 8], u: &Vector3<f64>) -> (f64, f64) {
+fn critic_heading(
+    critics: &CriticSnapshot,
+    obs: &[f32],
+    action: &[f32; 8],
+    u: &Vector3<f64>,
+) -> (f64, f64) {
     let mut rows = Vec::with_capacity(8);
     for sign in [1.0f32, -1.0] {
         let mut a = *action;
@@ -64,7 +51,8 @@ fn critic_heading(agent: &Agent, obs: &[f32], action: &[f32; 8], u: &Vector3<f64
             rows.push(a);
         }
     }
-    let q = min_q(agent, obs, &rows);
+    let rows: Vec<f32> = rows.iter().flatten().copied().collect();
+    let q = critics.min_q(obs, &rows);
     let g = Vector3::new(q[2] - q[3], q[4] - q[5], q[6] - q[7]).map(f64::from);
     let cos = if g.norm() > 0.0 {
         g.dot(u) / g.norm()
@@ -91,15 +79,10 @@ fn main() -> anyhow::Result<()> {
     let ck = run.join("checkpoint");
     let config = TrainConfig::load(&ck.join("config.toml"))?;
     let robot = Arc::new(DualArmRobot::load(&config.robot.role_map)?);
-    let load = |side: &str| {
-        Agent::load(ck.join(side), &config.sac).with_context(|| {
-            format!(
-                "{}: a run checkpoint with Q networks",
-                ck.join(side).display()
-            )
-        })
-    };
-    let agents = [load("right")?, load("left")?];
+    let agents = DualAgents::load(&ck, &config.sac)
+        .with_context(|| format!("{}: a run checkpoint with Q networks", ck.display()))?;
+    let agents = [agents.right, agents.left];
+    let critics = [agents[0].critics(), agents[1].critics()];
     let mut curriculum = Curriculum::new(config.env.curriculum);
     if let (Some(p), Some(q), Some(s)) = (args.get(4), args.get(5), args.get(6)) {
         curriculum.pos_tolerance_m = p.parse()?;
@@ -129,7 +112,7 @@ fn main() -> anyhow::Result<()> {
                 heading += a.dot(&u) / a.norm();
                 free += 1;
                 if cycles.is_multiple_of(PROBE_EVERY) {
-                    let (d, c) = critic_heading(&agents[i], obs, &actions[i], &u);
+                    let (d, c) = critic_heading(&critics[i], obs, &actions[i], &u);
                     dq += d;
                     dq_positive += usize::from(d > 0.0);
                     grad_cos += c;

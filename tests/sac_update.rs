@@ -250,3 +250,43 @@ fn two_agents_are_independent_and_the_parallel_step_equals_the_sequential_one() 
     assert_eq!(parallel.right.weights(), sequential.right.weights());
     assert_eq!(parallel.left.weights(), sequential.left.weights());
 }
+
+/// The detached critics of `Agent::critics` give min(Q1, Q2) of the tracked networks, row by
+/// row, and stay as they were when the agent trains on.
+#[test]
+fn critic_snapshot_is_the_min_of_both_critics() {
+    let config = tiny(Backend::Flex);
+    let mut agent = filled(config.clone(), 3);
+    let critics = agent.critics();
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    let obs: Vec<f32> = (0..config.obs_dim)
+        .map(|_| rng.random_range(-1.0..1.0))
+        .collect();
+    let actions: Vec<f32> = (0..5 * config.action_dim)
+        .map(|_| rng.random_range(-1.0..1.0))
+        .collect();
+    let got = critics.min_q(&obs, &actions);
+    let q = |net: &dual_arm_sac::sac::SoftQNetwork, a: &[f32]| -> f32 {
+        let dev = agent.device();
+        let o = Tensor::<2>::from_data(TensorData::new(obs.clone(), [1, obs.len()]), dev);
+        let a = Tensor::<2>::from_data(TensorData::new(a.to_vec(), [1, a.len()]), dev);
+        net.forward(o, a).into_data().try_to_vec::<f32>().unwrap()[0]
+    };
+    assert_eq!(got.len(), 5);
+    for (i, a) in actions.chunks(config.action_dim).enumerate() {
+        let nets = agent.networks();
+        let expected = q(&nets.q1, a).min(q(&nets.q2, a));
+        assert!(
+            (got[i] - expected).abs() <= 1e-6,
+            "row {i}: {} vs {expected}",
+            got[i]
+        );
+    }
+    agent.update(&mut rng).unwrap();
+    assert_ne!(
+        agent.critics().min_q(&obs, &actions),
+        got,
+        "the update moved the critics"
+    );
+    assert_eq!(critics.min_q(&obs, &actions), got, "a snapshot, not a view");
+}

@@ -488,4 +488,48 @@ impl Agent {
     pub fn device(&self) -> &Device {
         &self.device
     }
+
+    /// Both critics as they are now, without autodiff: for probes that query them many times
+    /// (a forward of the trained, tracked networks would keep a graph per call).
+    pub fn critics(&self) -> CriticSnapshot {
+        let nets = self.networks();
+        CriticSnapshot {
+            q1: nets.q1.valid(),
+            q2: nets.q2.valid(),
+            device: self.device.clone(),
+            action_dim: self.config.action_dim,
+        }
+    }
+}
+
+/// An agent's twin soft Q networks, detached ([`Agent::critics`]).
+#[derive(Clone, Debug)]
+pub struct CriticSnapshot {
+    q1: SoftQNetwork,
+    q2: SoftQNetwork,
+    device: Device,
+    action_dim: usize,
+}
+
+impl CriticSnapshot {
+    /// min(Q1, Q2) of the observation `obs` with each action of `actions` (`action_dim` values
+    /// each, back to back).
+    pub fn min_q(&self, obs: &[f32], actions: &[f32]) -> Vec<f32> {
+        let n = actions.len() / self.action_dim.max(1);
+        let o: Vec<f32> = (0..n).flat_map(|_| obs.iter().copied()).collect();
+        let ot = Tensor::<2>::from_data(TensorData::new(o, [n, obs.len()]), &self.device);
+        let at = Tensor::<2>::from_data(
+            TensorData::new(
+                actions[..n * self.action_dim].to_vec(),
+                [n, self.action_dim],
+            ),
+            &self.device,
+        );
+        self.q1
+            .forward(ot.clone(), at.clone())
+            .min_pair(self.q2.forward(ot, at))
+            .into_data()
+            .try_to_vec::<f32>()
+            .expect("f32 Q values")
+    }
 }

@@ -3,6 +3,7 @@
 use rand::Rng;
 
 use super::agent::{Agent, AgentError, UpdateStats};
+use super::checkpoint::CheckpointError;
 use super::config::{ConfigError, SacConfig};
 
 /// Right- and left-arm agents.
@@ -19,6 +20,14 @@ impl DualAgents {
         Ok(Self {
             right: Agent::new(config.clone(), seed)?,
             left: Agent::new(config.clone(), seed.wrapping_add(1))?,
+        })
+    }
+
+    /// Both agents of a checkpoint folder (`right/`, `left/`: networks and optimisers, no replay).
+    pub fn load(dir: &std::path::Path, config: &SacConfig) -> Result<Self, CheckpointError> {
+        Ok(Self {
+            right: Agent::load(dir.join("right"), config)?,
+            left: Agent::load(dir.join("left"), config)?,
         })
     }
 

@@ -16,7 +16,9 @@ pub mod replay;
 pub mod scalar_adam;
 pub mod squashed_gaussian;
 
-pub use agent::{Agent, AgentError, AgentWeights, Optimizers, TrainedNetworks, UpdateStats};
+pub use agent::{
+    Agent, AgentError, AgentWeights, CriticSnapshot, Optimizers, TrainedNetworks, UpdateStats,
+};
 pub use backend::Backend;
 pub use checkpoint::CheckpointError;
 pub use config::{AlphaConfig, AlphaMode, ConfigError, NetworkShape, SacConfig};
