@@ -92,14 +92,23 @@ pub(crate) fn evaluate_run(
         .collect()
 }
 
-/// Appends `rows` to the run's `evaluations.csv` (durably, header first) and, where the run has
-/// an `average/` and their mean success beats every earlier checkpoint's, copies it to `best/`.
-pub(crate) fn record(run_dir: &Path, rows: &[EvalRow]) -> Result<(), TrainError> {
+/// The run's `evaluations.csv` so far.
+pub(crate) fn read(run_dir: &Path) -> Result<Vec<EvalRow>, TrainError> {
     let path = run_dir.join(EVALUATIONS_FILE);
-    let earlier = read_evaluations(&path).map_err(io_error(&path))?;
-    let best_before = mean_success_by_step(&earlier)
-        .into_iter()
-        .map(|(_, s)| s)
+    read_evaluations(&path).map_err(io_error(&path))
+}
+
+/// Writes `earlier` and then `rows` as the run's `evaluations.csv` (durably, header first) and,
+/// where the run has an `average/` and the mean success of `rows` beats every earlier
+/// checkpoint's, copies it to `best/`.
+pub(crate) fn record(
+    run_dir: &Path,
+    earlier: &[EvalRow],
+    rows: &[EvalRow],
+) -> Result<(), TrainError> {
+    let best_before = earlier
+        .chunk_by(|a, b| a.step == b.step)
+        .map(mean_success)
         .fold(f64::NEG_INFINITY, f64::max);
     // `best/` before the rows: a run killed between the two evaluates this step again on resume
     // and comes to the same choice.
@@ -115,14 +124,13 @@ pub(crate) fn record(run_dir: &Path, rows: &[EvalRow]) -> Result<(), TrainError>
         text.push_str(&row_csv(r));
         text.push('\n');
     }
+    let path = run_dir.join(EVALUATIONS_FILE);
     crate::durable::write_file(&path, text.as_bytes()).map_err(io_error(&path))
 }
 
 /// Each scenario's success (a share in [0, 1]) over the checkpoints, for the learning curves.
-pub(crate) fn success_points(run_dir: &Path) -> Result<Vec<Points>, TrainError> {
-    let path = run_dir.join(EVALUATIONS_FILE);
-    let rows = read_evaluations(&path).map_err(io_error(&path))?;
-    Ok(SCENARIOS
+pub(crate) fn success_points(rows: &[EvalRow]) -> Vec<Points> {
+    SCENARIOS
         .iter()
         .map(|s| {
             let points = rows
@@ -133,14 +141,7 @@ pub(crate) fn success_points(run_dir: &Path) -> Result<Vec<Points>, TrainError> 
             (format!("evaluation: {} success", s.name()), points)
         })
         .filter(|(_, p): &Points| !p.is_empty())
-        .collect())
-}
-
-/// The step of the last row of `evaluations.csv` (None: no file or no row).
-pub(crate) fn last_step(run_dir: &Path) -> Result<Option<u64>, TrainError> {
-    let path = run_dir.join(EVALUATIONS_FILE);
-    let rows = read_evaluations(&path).map_err(io_error(&path))?;
-    Ok(rows.last().map(|r| r.step))
+        .collect()
 }
 
 /// The rows of an `evaluations.csv`; a missing file has none. A line killed mid-write (no
@@ -185,20 +186,6 @@ fn row_csv(r: &EvalRow) -> String {
 /// Mean success over the rows (the scenarios of one checkpoint).
 fn mean_success(rows: &[EvalRow]) -> f64 {
     rows.iter().map(|r| r.rates[0]).sum::<f64>() / rows.len().max(1) as f64
-}
-
-/// Mean success of each checkpoint's rows, in file order.
-fn mean_success_by_step(rows: &[EvalRow]) -> Vec<(u64, f64)> {
-    let mut out: Vec<(u64, Vec<EvalRow>)> = Vec::new();
-    for r in rows {
-        match out.last_mut() {
-            Some((step, group)) if *step == r.step => group.push(r.clone()),
-            _ => out.push((r.step, vec![r.clone()])),
-        }
-    }
-    out.into_iter()
-        .map(|(step, group)| (step, mean_success(&group)))
-        .collect()
 }
 
 fn copy_tree(from: &Path, to: &Path) -> std::io::Result<()> {
@@ -250,7 +237,7 @@ mod tests {
         ] {
             mark(&step.to_string());
             let r = rows(step, success);
-            record(&dir, &r).unwrap();
+            record(&dir, &read(&dir).unwrap(), &r).unwrap();
             written.extend(r);
             assert_eq!(best(), expected_best, "after step {step}");
         }
@@ -258,7 +245,7 @@ mod tests {
             read_evaluations(&dir.join(EVALUATIONS_FILE)).unwrap(),
             written
         );
-        assert_eq!(last_step(&dir).unwrap(), Some(40));
+        assert_eq!(read(&dir).unwrap().last().map(|r| r.step), Some(40));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -24,7 +24,7 @@ use super::checkpoint::{self, IntervalProgress, LoopState};
 use super::config::TrainConfig;
 pub use super::error::TrainError;
 use super::error::io_error;
-use super::evaluation;
+use super::evaluation::{self, EvalRow};
 use super::hindsight::Relabelling;
 use super::metrics::{self, IntervalRow, MetricsLog, RoundRecord};
 use super::plots::write_learning_curves;
@@ -483,25 +483,26 @@ impl<'a> Run<'a> {
         if share > 0.0 {
             super::policies::write_average(run_dir, s.step, share)?;
         }
-        if self.config.train.eval_tasks > 0 {
-            self.evaluate()?;
-        }
-        let evaluations = evaluation::success_points(run_dir)?;
-        write_learning_curves(&run_dir.join(PLOT_FILE), &self.history, &evaluations)?;
+        let evaluations = self.evaluate()?;
+        let points = evaluation::success_points(&evaluations);
+        write_learning_curves(&run_dir.join(PLOT_FILE), &self.history, &points)?;
         Ok(())
     }
 
-    /// The evaluation at the checkpoint just written ([`super::evaluation`]): its rows into
-    /// `evaluations.csv` and TensorBoard, `best/` where it is the best so far. Once per step: a
-    /// resumed run's checkpoint at the step it was evaluated at is not evaluated again.
-    fn evaluate(&mut self) -> Result<(), TrainError> {
+    /// The evaluation at the checkpoint just written ([`super::evaluation`], where
+    /// `train.eval_tasks` > 0): its rows into `evaluations.csv` and TensorBoard, `best/` where it
+    /// is the best so far. Once per step: a resumed run's checkpoint at the step it was evaluated
+    /// at is not evaluated again. Returns all the run's rows.
+    fn evaluate(&mut self) -> Result<Vec<EvalRow>, TrainError> {
         let run_dir = &self.options.run_dir;
         let step = self.state.step;
-        if evaluation::last_step(run_dir)?.is_some_and(|s| s >= step) {
-            return Ok(());
+        let earlier = evaluation::read(run_dir)?;
+        let due = self.config.train.eval_tasks > 0 && earlier.last().is_none_or(|r| r.step < step);
+        if !due {
+            return Ok(earlier);
         }
         let rows = evaluation::evaluate_run(run_dir, &self.config, &self.robot, step)?;
-        evaluation::record(run_dir, &rows)?;
+        evaluation::record(run_dir, &earlier, &rows)?;
         // Above the progress bar (a hidden bar prints nothing): the policy's real quality.
         let rates: Vec<String> = rows
             .iter()
@@ -519,7 +520,8 @@ impl<'a> Run<'a> {
                     .map_err(io_error(run_dir))?;
             }
         }
-        self.events.flush().map_err(io_error(run_dir))
+        self.events.flush().map_err(io_error(run_dir))?;
+        Ok(earlier.into_iter().chain(rows).collect())
     }
 
     /// On resume: what a kill after the checkpoint and before the end of its `checkpoint()` left
@@ -530,9 +532,7 @@ impl<'a> Run<'a> {
         if t.average_window_share > 0.0 {
             super::policies::write_average(run_dir, self.state.step, t.average_window_share)?;
         }
-        if t.eval_tasks > 0 {
-            self.evaluate()?;
-        }
+        self.evaluate()?;
         Ok(())
     }
 }
