@@ -19,7 +19,7 @@ Writes `metrics.csv` in the output folder with the columns of `train`'s that it 
 for (same names, same definitions: rates over the last `recent_rounds` rounds; an event counts if
 either arm had it in the round) plus each arm's reach rate.
 
-    python python/examples/sb3_sac.py --config configs/default.toml --steps 20000 --out /tmp/sb3
+    python python/examples/sb3_sac.py --config configs/default.toml --steps 20000 --out runs/sb3
 """
 
 from __future__ import annotations
