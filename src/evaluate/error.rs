@@ -50,6 +50,9 @@ pub enum EvalError {
         /// The OS error.
         source: std::io::Error,
     },
+    /// Table 8's runs do not form a table (a run with two groups off, different task lists).
+    #[error("table 8: {0}")]
+    Table8(String),
     /// A plot could not be drawn.
     #[error(transparent)]
     Plot(#[from] crate::train::plots::PlotError),

@@ -11,6 +11,7 @@ mod results;
 mod runner;
 mod sac_planner;
 mod summary;
+mod table8;
 
 pub use error::EvalError;
 pub use held_escape::HeldEscape;
@@ -21,3 +22,7 @@ pub use results::{EvalResults, ScenarioResults};
 pub use runner::{TaskListSpec, evaluate, evaluate_scenario};
 pub use sac_planner::{SacPlanner, resolve_checkpoint};
 pub use summary::{EventShares, PlannerSummary};
+pub use table8::{
+    Table8, Table8Line, Table8Rates, Table8Row, Table8Run, lines_of, markdown as table8_markdown,
+    table8,
+};

@@ -25,10 +25,13 @@ const COLORS: [RGBColor; 4] = [
     RGBColor(214, 39, 40),
 ];
 
-type DrawResult = Result<(), Box<dyn std::error::Error>>;
+pub(super) type DrawResult = Result<(), Box<dyn std::error::Error>>;
 
 /// Draws into a temporary PNG and renames it to `path`.
-fn draw_png(path: &Path, draw: impl FnOnce(&Path) -> DrawResult) -> Result<(), PlotError> {
+pub(super) fn draw_png(
+    path: &Path,
+    draw: impl FnOnce(&Path) -> DrawResult,
+) -> Result<(), PlotError> {
     register_font();
     let err = |message: String| PlotError {
         path: path.display().to_string(),

@@ -1,0 +1,160 @@
+//! Table 8 from runs: rows come from each run's config, a row's runs are summarised by their
+//! mean and min–max, the paper's numbers are the paper's, and runs that are not one row each or
+//! that draw other tasks are refused with the file and keys named.
+
+use std::path::{Path, PathBuf};
+
+use dual_arm_env::config::Scenario;
+use dual_arm_env::observation::ObservationSpec;
+use dual_arm_sac::evaluate::{EvalOptions, PlannerKind, Table8Row, evaluate, table8};
+use dual_arm_sac::train::{TrainConfig, TrainOptions, train};
+
+const TASKS: usize = 6;
+
+fn smoke() -> TrainConfig {
+    TrainConfig::load(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("configs/smoke.toml"))
+        .expect("smoke config")
+}
+
+fn fresh_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("dual-arm-sac-t8-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// A short smoke run (warm-up only, one checkpoint) of `config` into a fresh folder.
+fn run(name: &str, mut config: TrainConfig) -> PathBuf {
+    config.sac.obs_dim = ObservationSpec::new(config.env.observation).dim();
+    config.train.total_steps = 60;
+    config.train.checkpoint_every = 60;
+    config.train.eval_tasks = 1;
+    let dir = fresh_dir(name);
+    let options = TrainOptions {
+        run_dir: dir.clone(),
+        resume: false,
+        progress: false,
+        stop: None,
+    };
+    train(&config, &options, &mut dual_arm_sac::train::NoHooks).unwrap();
+    dir
+}
+
+/// One run's Table 8 columns read by the test itself from a plain `evaluate` of Table 5.
+fn evaluated(dir: &Path, out: &Path) -> [f64; 7] {
+    let results = evaluate(&EvalOptions {
+        planners: vec![PlannerKind::Sac],
+        checkpoint: Some(dir.to_path_buf()),
+        scenarios: vec![Scenario::Random],
+        tasks: TASKS,
+        seed: 0,
+        out_dir: out.to_path_buf(),
+        plot_tasks: 0,
+        ..EvalOptions::default()
+    })
+    .unwrap();
+    let s = &results.scenarios[0].summaries[0];
+    let a = &s.per_arm_authors;
+    [
+        s.success_pct,
+        s.self_collision_pct,
+        s.joint_limit_pct,
+        s.singularity_pct,
+        a.self_collision_pct,
+        a.joint_limit_pct,
+        a.singularity_pct,
+    ]
+}
+
+#[test]
+fn rows_come_from_the_configs_and_a_rows_runs_are_summarised() {
+    let all_a = run("all-a", smoke());
+    let mut seed_b = smoke();
+    seed_b.train.seed = 8;
+    let all_b = run("all-b", seed_b);
+    let mut no_jinfo = smoke();
+    no_jinfo.env.observation.j_info = false;
+    let no_jinfo = run("no-jinfo", no_jinfo);
+    let mut no_constant = smoke();
+    no_constant.env.reward.constant_term = false;
+    let no_constant = run("no-constant", no_constant);
+    let out = fresh_dir("out");
+    let runs = [
+        all_a.clone(),
+        no_constant.clone(),
+        all_b.clone(),
+        no_jinfo.clone(),
+    ];
+    let table = table8(&runs, TASKS, 0, &out).unwrap();
+
+    // The paper's row order, whatever the order given.
+    let rows: Vec<Table8Row> = table.lines.iter().map(|l| l.row).collect();
+    assert_eq!(
+        rows,
+        [Table8Row::NoJinfo, Table8Row::NoConstant, Table8Row::All]
+    );
+    let check = fresh_dir("check");
+    let [a, b] = [&all_a, &all_b].map(|d| evaluated(d, &check));
+    let all = &table.lines[2];
+    assert_eq!(all.runs, 2);
+    for i in 0..7 {
+        assert!(
+            (all.mean[i] - (a[i] + b[i]) / 2.0).abs() < 1e-9,
+            "column {i}"
+        );
+        assert_eq!(all.min[i], a[i].min(b[i]));
+        assert_eq!(all.max[i], a[i].max(b[i]));
+    }
+    assert_eq!(table.lines[0].mean, evaluated(&no_jinfo, &check));
+    assert_eq!(table.lines[1].mean, evaluated(&no_constant, &check));
+    // The paper's Table 8 (self-collision, joint limit, singularity %), from its text.
+    let paper: Vec<[f64; 3]> = table.lines.iter().map(|l| l.paper).collect();
+    assert_eq!(
+        paper,
+        [[10.1, 6.3, 38.7], [18.4, 17.2, 43.7], [1.6, 1.3, 7.4]]
+    );
+
+    let md = std::fs::read_to_string(out.join("results.md")).unwrap();
+    assert!(
+        md.contains("| Network inputs without considering J_info | 1 |"),
+        "{md}"
+    );
+    assert!(md.contains("| All network inputs and reward functions are considered | 2 |"));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    assert_eq!(json["runs"].as_array().unwrap().len(), 4);
+    assert_eq!(json["lines"][2]["row"], "all");
+    let png = std::fs::read(out.join("table8.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+}
+
+#[test]
+fn runs_that_are_no_row_or_draw_other_tasks_are_refused() {
+    let mut two_off = smoke();
+    two_off.env.observation.j_info = false;
+    two_off.env.observation.r_lim = false;
+    let two_off = run("two-off", two_off);
+    let err = table8(
+        std::slice::from_ref(&two_off),
+        TASKS,
+        0,
+        &fresh_dir("out-2"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("config.toml"), "{err}");
+    assert!(
+        err.contains("env.observation.j_info, env.observation.r_lim"),
+        "{err}"
+    );
+
+    let all = run("all-c", smoke());
+    let mut other_tasks = smoke();
+    other_tasks.env.task_joint_ranges_deg = None;
+    let other_tasks = run("other-tasks", other_tasks);
+    let err = table8(&[all, other_tasks], TASKS, 0, &fresh_dir("out-3"))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("draws other Table 5 tasks"), "{err}");
+
+    assert!(table8(&[], TASKS, 0, &fresh_dir("out-4")).is_err());
+}
