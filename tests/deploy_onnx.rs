@@ -63,7 +63,7 @@ fn the_exported_onnx_files_match_the_burn_policies_in_tract() {
             "{side}.onnx (default nets): max |tract − burn| = {diff:e} over {n} observations"
         );
         // f32 rounding in another summation order, the native-policy test's bound (measured
-        // 1.3e-5 on the current shipped policy, so 1e-5 would be too tight).
+        // 1.3e-5 on an earlier shipped policy, 9.1e-6 on this one, so 1e-5 would be too tight).
         assert!(diff <= 1e-4, "{side}: {diff}");
     }
     std::fs::remove_dir_all(&dir).unwrap();

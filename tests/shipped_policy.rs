@@ -24,12 +24,12 @@ fn the_shipped_default_policy_loads_and_runs_an_evaluation() {
     let summary = &results.scenarios[0].summaries[0];
     assert_eq!(summary.tasks, 3);
     assert!(summary.mean_cycle_time_ms.is_finite() && summary.mean_cycle_time_ms > 0.0);
-    // results.json names the agent folder the run directory resolved to (no average/ here).
+    // results.json names the agent folder the run directory resolved to: its average policy.
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
     assert_eq!(
         json["policy"].as_str().unwrap(),
-        root.join("checkpoints/default-cpu/checkpoint")
+        root.join("checkpoints/default-cpu/average/checkpoint")
             .display()
             .to_string()
     );
@@ -38,8 +38,8 @@ fn the_shipped_default_policy_loads_and_runs_an_evaluation() {
 
 /// The README's Table 5 and Table 7 rows of `sac` (1 000 tasks, seed 0): success and
 /// self-collision (%).
-const README_TABLE_5: [f64; 2] = [97.6, 6.3];
-const README_TABLE_7: [f64; 2] = [92.9, 26.9];
+const README_TABLE_5: [f64; 2] = [96.2, 6.7];
+const README_TABLE_7: [f64; 2] = [92.6, 22.6];
 
 /// Tasks per scenario: the first `QUALITY_TASKS` of the README's seed-0 lists (task i is drawn
 /// from its own RNG, so they are the same tasks the tables counted).
@@ -48,7 +48,7 @@ const QUALITY_TASKS: usize = 200;
 /// Allowed distance from a README figure, in binomial standard deviations of a share of
 /// `QUALITY_TASKS` tasks. The first 200 of the 1 000 tasks are like a random sample of them, so
 /// their share lies within sd = √(p(1 − p)/200)·√(800/999) of the table's p (finite-population
-/// factor; Table 5: 0.97 / 1.5 points, Table 7: 1.6 / 2.8 points for success / self-collision).
+/// factor; Table 5: 1.2 / 1.6 points, Table 7: 1.7 / 2.6 points for success / self-collision).
 /// Four sd (a two-sided chance of 6e-5 for a random sample) is stable against changes that only
 /// reshuffle which tasks succeed, and still far inside what a broken policy gives: random or
 /// mis-biased weights of the right shape reach almost no target (success near 0 %).
