@@ -11,7 +11,6 @@
 //! cargo run --release --example contact_probe -- RUN_DIR [ROUNDS]
 //! ```
 
-use std::collections::VecDeque;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -121,8 +120,7 @@ fn main() -> anyhow::Result<()> {
             for t in 0..h.len() {
                 if h[t].2 && (t == 0 || !h[t - 1].2) {
                     contacts += 1;
-                    let mut lead: VecDeque<usize> = (0..=LEAD.min(t)).collect();
-                    while let Some(k) = lead.pop_front() {
+                    for k in 0..=LEAD.min(t) {
                         let (o, a, _) = &h[t - k];
                         let (share, margin) = compare(&critics[i], o, a, &mut rng);
                         lead_share[k].push(share);

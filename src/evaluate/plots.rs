@@ -18,7 +18,7 @@ const METRICS: [&str; 5] = [
     "reach",
     "singularity",
 ];
-const COLORS: [RGBColor; 4] = [
+pub(super) const COLORS: [RGBColor; 4] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),

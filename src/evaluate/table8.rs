@@ -314,6 +314,10 @@ fn write_table8(out: &Path, table: &Table8) -> Result<(), EvalError> {
     super::plots::draw_png(&png, |tmp| draw_bars(tmp, &table.lines)).map_err(EvalError::Plot)
 }
 
+/// Bar colours: ours (blue) and the paper's (orange), the rate chart's first two.
+const OURS: RGBColor = super::plots::COLORS[0];
+const PAPER: RGBColor = super::plots::COLORS[1];
+
 /// Per event kind, one pair of bars per row: ours (mean, with its min–max) and the paper's.
 fn draw_bars(path: &Path, lines: &[Table8Line]) -> super::plots::DrawResult {
     const KINDS: [&str; 3] = ["self-collision", "joint limit", "singularity"];
@@ -341,11 +345,9 @@ fn draw_bars(path: &Path, lines: &[Table8Line]) -> super::plots::DrawResult {
         chart.configure_mesh().disable_x_mesh().x_labels(0).draw()?;
         for (i, l) in lines.iter().enumerate() {
             let x = i as f64;
-            let ours = RGBColor(31, 119, 180);
-            let paper = RGBColor(255, 127, 14);
             chart.draw_series([
-                Rectangle::new([(x + 0.15, 0.0), (x + 0.48, l.mean[k + 1])], ours.filled()),
-                Rectangle::new([(x + 0.52, 0.0), (x + 0.85, l.paper[k])], paper.filled()),
+                Rectangle::new([(x + 0.15, 0.0), (x + 0.48, l.mean[k + 1])], OURS.filled()),
+                Rectangle::new([(x + 0.52, 0.0), (x + 0.85, l.paper[k])], PAPER.filled()),
             ])?;
             chart.draw_series(std::iter::once(Text::new(
                 format!("{} ({})", l.row.name(), l.runs),

@@ -191,7 +191,7 @@ pub fn average_policies(run_dir: &Path, from: u64, out: &Path) -> Result<Vec<u64
 mod tests {
     use super::average_from;
 
-    /// The shipped window at the end of the default run, and the early stop of issue 28.
+    /// A 700 000-step run's window (the earlier default's), and the early stop of issue 28.
     #[test]
     fn the_window_is_the_last_share_of_the_steps() {
         assert_eq!(average_from(700_000, 0.3), 490_000); // snapshots 500 000 … 700 000

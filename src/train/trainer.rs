@@ -479,11 +479,7 @@ impl<'a> Run<'a> {
             &self.config_toml,
         )?;
         super::policies::keep_snapshot(run_dir, s.step).map_err(io_error(run_dir))?;
-        let share = self.config.train.average_window_share;
-        if share > 0.0 {
-            super::policies::write_average(run_dir, s.step, share)?;
-        }
-        let evaluations = self.evaluate()?;
+        let evaluations = self.average_and_evaluate()?;
         let points = evaluation::success_points(&evaluations);
         write_learning_curves(&run_dir.join(PLOT_FILE), &self.history, &points)?;
         Ok(())
@@ -524,16 +520,20 @@ impl<'a> Run<'a> {
         Ok(earlier.into_iter().chain(rows).collect())
     }
 
+    /// The checkpoint's deployable policy `average/` (where `train.average_window_share` > 0) and
+    /// then its evaluation ([`Self::evaluate`]). Returns all the run's evaluation rows.
+    fn average_and_evaluate(&mut self) -> Result<Vec<EvalRow>, TrainError> {
+        let share = self.config.train.average_window_share;
+        if share > 0.0 {
+            super::policies::write_average(&self.options.run_dir, self.state.step, share)?;
+        }
+        self.evaluate()
+    }
+
     /// On resume: what a kill after the checkpoint and before the end of its `checkpoint()` left
     /// undone — the average of the snapshots, and the checkpoint's evaluation.
     fn finish_interrupted_checkpoint(&mut self) -> Result<(), TrainError> {
-        let run_dir = &self.options.run_dir;
-        let t = &self.config.train;
-        if t.average_window_share > 0.0 {
-            super::policies::write_average(run_dir, self.state.step, t.average_window_share)?;
-        }
-        self.evaluate()?;
-        Ok(())
+        self.average_and_evaluate().map(drop)
     }
 }
 
