@@ -256,6 +256,19 @@ fn broken_configs_fail_naming_the_file_and_the_key() {
             "sac.obs_dim",
         ),
         (
+            "moving-target-training.toml",
+            smoke.replace(
+                "max_steps = 60",
+                "max_steps = 60\nscenario = \"moving-target\"",
+            ),
+            "env.scenario",
+        ),
+        (
+            "bad-moving-target-speed.toml",
+            format!("{smoke}\n[env.moving_target]\nspeed_m_s = -0.1\n"),
+            "moving_target.speed_m_s",
+        ),
+        (
             "extends-missing.toml",
             smoke.replace(&default.display().to_string(), "no-such-base.toml"),
             "no-such-base.toml",

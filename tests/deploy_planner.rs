@@ -218,6 +218,8 @@ fn planner_step_gives_the_joint_targets_of_the_training_policy_and_environment()
         limits_m: config.env.collision_limits.as_array(),
         collision_prone_half_width_m: config.env.collision_prone_half_width_m,
         joint_ranges_rad: None,
+        moving_target: config.env.moving_target,
+        cycle_s: config.env.cycle_s,
     };
     let mut rng = ChaCha8Rng::seed_from_u64(21);
     let mut env = DualArmEnv::new(Arc::clone(&robot), &config.env, 0, 1.0).unwrap();

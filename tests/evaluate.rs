@@ -32,6 +32,8 @@ fn record(
         path_length_m: path_m,
         plan_time_s: 0.002,
         command_time_per_cycle_s: 0.0001,
+        replanning: Default::default(),
+        tracking: None,
         trajectory: None,
     }
 }
@@ -270,6 +272,45 @@ fn evaluate_writes_tables_json_and_plots() {
         assert_eq!(&bytes[..4], b"\x89PNG", "{png}");
     }
     assert!(!out.join("trajectory_random_joint-linear_1.png").exists());
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn the_moving_target_scenario_reports_tracking_and_replanning_per_planner() {
+    let out = std::env::temp_dir().join(format!("dual-arm-eval-moving-{}", std::process::id()));
+    let options = EvalOptions {
+        planners: vec![
+            PlannerKind::JointLinear,
+            PlannerKind::WorkspaceLinear,
+            PlannerKind::RrtConnect,
+        ],
+        config: PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("configs/default.toml"),
+        scenarios: vec![Scenario::MovingTarget],
+        tasks: 6,
+        out_dir: out.clone(),
+        plot_tasks: 0,
+        ..EvalOptions::default()
+    };
+    let results = evaluate(&options).unwrap();
+    let s = &results.scenarios[0];
+    let v_dt = 0.15 * 0.008;
+    for m in &s.summaries {
+        let t = m.tracking.expect("tracked");
+        assert!(t.position_p95_m >= 0.0 && t.position_p95_m.is_finite());
+        if m.planner != "rrt-connect" {
+            // Both step onto the target every cycle: a cycle's move behind, at most.
+            assert!(t.position_p95_m <= v_dt * 1.001, "{}: {t:?}", m.planner);
+            assert_eq!(m.replanning_per_task.replans, 0.0);
+        } else {
+            assert!(m.replanning_per_task.replans >= 5.0, "{m:?}");
+        }
+    }
+    let md = std::fs::read_to_string(out.join("results.md")).unwrap();
+    assert!(md.contains("moving targets") && md.contains("Replans / task"));
+    assert!(
+        md.contains("timeout 625 cycles"),
+        "3 s moving + 2 s settling"
+    );
     std::fs::remove_dir_all(&out).unwrap();
 }
 

@@ -68,6 +68,15 @@ impl ArmState {
         self.arm_angle_rad = arm.arm_angle(joints);
     }
 
+    /// Moves the target to `tool` (with `joints` as its configuration), keeping the target
+    /// quaternion's sign continuous.
+    pub fn set_target(&mut self, arm: &ArmModel, tool: Isometry3<f64>, joints: &[f64; 7]) {
+        self.target_quat = continuous_sign(quat_array(&tool.rotation), Some(&self.target_quat));
+        self.target_joints_phi0 = target_joints_phi0(arm, &tool, joints);
+        self.target_tool = tool;
+        self.target_joints = *joints;
+    }
+
     /// Tool position error (m).
     pub fn pos_error_m(&self) -> f64 {
         (self.target_tool.translation.vector - self.fk.tool.translation.vector).norm()

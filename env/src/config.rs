@@ -96,6 +96,10 @@ pub enum Scenario {
     FixedOrientation,
     /// Random tasks whose start and target tool points both lie in |y| ≤ `collision_prone_half_width_m`.
     CollisionProne,
+    /// Beyond the paper: each arm starts on its target, which then moves along a smooth random
+    /// path through eq. 25 configurations (`env.moving_target`) and stops
+    /// ([`crate::moving_target`]).
+    MovingTarget,
 }
 
 impl Scenario {
@@ -105,6 +109,7 @@ impl Scenario {
             Scenario::Random => "random",
             Scenario::FixedOrientation => "fixed-orientation",
             Scenario::CollisionProne => "collision-prone",
+            Scenario::MovingTarget => "moving-target",
         }
     }
 }
@@ -327,6 +332,44 @@ impl Default for DynamicsConfig {
     }
 }
 
+/// The `[env.moving_target]` table: how the `moving-target` scenario's targets move.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MovingTargetConfig {
+    /// Largest speed of a target's position (default: 0.15 m/s).
+    pub speed_m_s: f64,
+    /// Largest rotation rate of a target's orientation (default: 0.5 rad/s).
+    pub rate_rad_s: f64,
+    /// How long the targets move before they stop (default: 3 s).
+    pub duration_s: f64,
+    /// How long after the stop both arms have to be within the tolerances (default: 2 s); the
+    /// round's time limit is `duration_s + settle_s`.
+    pub settle_s: f64,
+}
+
+impl Default for MovingTargetConfig {
+    fn default() -> Self {
+        Self {
+            speed_m_s: 0.15,
+            rate_rad_s: 0.5,
+            duration_s: 3.0,
+            settle_s: 2.0,
+        }
+    }
+}
+
+impl MovingTargetConfig {
+    /// Cycles the targets move (at least one).
+    pub fn moving_cycles(&self, cycle_s: f64) -> usize {
+        ((self.duration_s / cycle_s).round() as usize).max(1)
+    }
+
+    /// The round's time limit in cycles: moving plus settling.
+    pub fn round_cycles(&self, cycle_s: f64) -> usize {
+        self.moving_cycles(cycle_s) + ((self.settle_s / cycle_s).round() as usize).max(1)
+    }
+}
+
 /// The `[env]` table.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -357,6 +400,8 @@ pub struct EnvConfig {
     pub max_steps: usize,
     /// Half width of the collision-prone zone |y| ≤ w (default: 0.20 m).
     pub collision_prone_half_width_m: f64,
+    /// The `moving-target` scenario's target paths.
+    pub moving_target: MovingTargetConfig,
     /// Per-joint [min, max] (degrees) from which eq. 25 draws start and target joints, for
     /// both arms, in place of the joint limits (default: none, the limits). The authors' code
     /// draws from narrower training ranges than its limits, with joint 3 fixed at 0.
@@ -396,6 +441,7 @@ impl Default for EnvConfig {
             self_collision: SelfCollisionResponse::Hold,
             max_steps: 1000,
             collision_prone_half_width_m: 0.20,
+            moving_target: MovingTargetConfig::default(),
             task_joint_ranges_deg: None,
             scenario: Scenario::Random,
             mode: SimMode::Kinematic,
@@ -497,6 +543,11 @@ impl EnvConfig {
             "collision_prone_half_width_m",
             self.collision_prone_half_width_m,
         )?;
+        let m = &self.moving_target;
+        positive("moving_target.speed_m_s", m.speed_m_s)?;
+        positive("moving_target.rate_rad_s", m.rate_rad_s)?;
+        positive("moving_target.duration_s", m.duration_s)?;
+        positive("moving_target.settle_s", m.settle_s)?;
         check(self.num_envs >= 1, "num_envs", self.num_envs, "must be ≥ 1")?;
         if let Some(ranges) = &self.task_joint_ranges_deg {
             check(

@@ -14,6 +14,7 @@ pub mod error;
 pub mod hindsight;
 pub mod ik;
 pub mod kinematics;
+pub mod moving_target;
 pub mod observation;
 mod paden_kahan;
 pub mod planners;

@@ -11,8 +11,9 @@ use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion};
 use rand::Rng;
 
 use crate::collision::{ArmCapsules, CollisionHits, PairDistances};
-use crate::config::{EnvConfig, Scenario};
+use crate::config::{EnvConfig, MovingTargetConfig, Scenario};
 use crate::kinematics::ArmFk;
+use crate::moving_target::TargetPath;
 use crate::robot::{ArmModel, DualArmRobot};
 
 /// Draws after which a sampler gives up (a robot whose workspace cannot satisfy the scenario).
@@ -72,6 +73,18 @@ pub fn sample_joints_in(ranges_rad: &[[f64; 2]; 7], range: f64, rng: &mut impl R
     })
 }
 
+/// A seed from `seed` and a task's joints, so that what derives from a task (its RRT-Connect
+/// plan, its moving targets) is the same whatever order or thread it runs in.
+pub fn hash_task(seed: u64, task: &Task) -> u64 {
+    let mut h = seed;
+    for arm in [&task.right, &task.left] {
+        for v in arm.start_joints.iter().chain(&arm.target_joints) {
+            h = crate::vec_env::env_seed(h ^ v.to_bits(), 0);
+        }
+    }
+    h
+}
+
 /// The capsules C_indx needs from a forward-kinematics result.
 pub fn arm_capsules(fk: &ArmFk) -> ArmCapsules {
     ArmCapsules {
@@ -102,6 +115,10 @@ pub struct TaskSampler {
     pub collision_prone_half_width_m: f64,
     /// Eq. 25's per-joint [min, max] (rad) where not the joint limits (`env.task_joint_ranges_deg`).
     pub joint_ranges_rad: Option<[[f64; 2]; 7]>,
+    /// How `moving-target`'s targets move.
+    pub moving_target: MovingTargetConfig,
+    /// The control cycle (s), the moving targets' time step.
+    pub cycle_s: f64,
 }
 
 impl TaskSampler {
@@ -112,6 +129,8 @@ impl TaskSampler {
             limits_m: env.collision_limits.as_array(),
             collision_prone_half_width_m: env.collision_prone_half_width_m,
             joint_ranges_rad: env.task_joint_ranges_rad(),
+            moving_target: env.moving_target,
+            cycle_s: env.cycle_s,
         }
     }
 
@@ -127,7 +146,7 @@ impl TaskSampler {
             None => sample_joints(arm, range, rng),
         };
         match self.scenario {
-            Scenario::Random => Some(q),
+            Scenario::Random | Scenario::MovingTarget => Some(q),
             Scenario::CollisionProne => {
                 let y = arm.fk(&q).tool.translation.vector.y;
                 (y.abs() <= self.collision_prone_half_width_m).then_some(q)
@@ -167,7 +186,7 @@ impl TaskSampler {
     }
 
     /// A collision-free configuration pair.
-    fn draw_pair(
+    pub(crate) fn draw_pair(
         &self,
         robot: &DualArmRobot,
         range: f64,
@@ -188,8 +207,29 @@ impl TaskSampler {
         Err(self.error())
     }
 
-    /// A task: a collision-free start pair and a collision-free target pair, S = `range`.
+    /// A task: a collision-free start pair and a collision-free target pair, S = `range`; for
+    /// `moving-target`, one whose targets ([`TargetPath`]) stop where they are free of
+    /// self-collision.
     pub fn sample(
+        &self,
+        robot: &DualArmRobot,
+        range: f64,
+        rng: &mut impl Rng,
+    ) -> Result<Task, TaskError> {
+        if self.scenario != Scenario::MovingTarget {
+            return self.sample_static(robot, range, rng);
+        }
+        for _ in 0..MAX_DRAWS {
+            let task = self.sample_static(robot, range, rng)?;
+            let path = TargetPath::of_task(robot, self, &task).ok_or_else(|| self.error())?;
+            if !path.stops_in_collision(robot, &self.limits_m) {
+                return Ok(task);
+            }
+        }
+        Err(self.error())
+    }
+
+    fn sample_static(
         &self,
         robot: &DualArmRobot,
         range: f64,

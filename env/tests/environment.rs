@@ -1134,6 +1134,8 @@ fn task_joint_ranges_bound_the_drawn_joints_and_default_to_the_limits() {
         limits_m: config.collision_limits.as_array(),
         collision_prone_half_width_m: 0.20,
         joint_ranges_rad: Some(ranges),
+        moving_target: config.moving_target,
+        cycle_s: config.cycle_s,
     };
     // Eq. 25 at S = 0.9: every drawn joint inside the central 90 % of its range, and the draws
     // spread over nearly all of it (joint 3 exactly at its single value).
@@ -1203,6 +1205,8 @@ fn sampled_tasks_never_start_or_end_in_collision_and_respect_their_scenario() {
             limits_m: limits,
             collision_prone_half_width_m: 0.20,
             joint_ranges_rad: None,
+            moving_target: Default::default(),
+            cycle_s: 0.008,
         };
         let mut rng = ChaCha8Rng::seed_from_u64(77);
         for _ in 0..count {
@@ -1223,7 +1227,7 @@ fn sampled_tasks_never_start_or_end_in_collision_and_respect_their_scenario() {
                             assert!(tool.translation.vector.y.abs() <= 0.20)
                         }
                         Scenario::FixedOrientation => assert!(tool.rotation.angle_to(&rot) < 1e-9),
-                        Scenario::Random => {}
+                        Scenario::Random | Scenario::MovingTarget => {}
                     }
                 }
             }

@@ -31,6 +31,8 @@ fn sampler(scenario: Scenario) -> TaskSampler {
         limits_m: c.collision_limits.as_array(),
         collision_prone_half_width_m: c.collision_prone_half_width_m,
         joint_ranges_rad: None,
+        moving_target: c.moving_target,
+        cycle_s: c.cycle_s,
     }
 }
 
@@ -109,7 +111,7 @@ fn tasks_respect_their_scenario() {
                     (target.translation.vector - a.target_tool.translation.vector).norm() < 1e-12
                 );
                 match scenario {
-                    Scenario::Random => {}
+                    Scenario::Random | Scenario::MovingTarget => {}
                     Scenario::CollisionProne => {
                         assert!(start.translation.vector.y.abs() <= 0.20);
                         assert!(target.translation.vector.y.abs() <= 0.20);
@@ -136,7 +138,7 @@ fn joint_linear_never_trips_joint_limit_reach_or_singularity() {
             &mut env,
             task,
             i,
-            &mut JointLinear::default(),
+            &mut JointLinear,
             &curriculum(),
             EpisodeOptions::default(),
         )
@@ -350,7 +352,7 @@ fn rrt_connect_paths_are_collision_free_when_replayed() {
 
 #[test]
 fn planners_are_named_as_on_the_command_line() {
-    assert_eq!(JointLinear::default().name(), "joint-linear");
+    assert_eq!(JointLinear.name(), "joint-linear");
     assert_eq!(WorkspaceLinear::default().name(), "workspace-linear");
     assert_eq!(RrtConnect::default().name(), "rrt-connect");
 }

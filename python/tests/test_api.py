@@ -114,3 +114,25 @@ def test_render_shows_both_arms_and_the_targets():
     for _ in range(30):
         env.step({"right": np.ones(8, np.float32), "left": np.zeros(8, np.float32)})
     assert not np.array_equal(env.render(), img)
+
+
+def test_moving_targets_start_on_the_tools_move_away_from_a_still_arm_and_end_the_round_on_time():
+    # scenario="moving-target" (env.moving_target: 0.15 m/s for 3 s, then 2 s to settle).
+    env = dual_arm_env.parallel_env(DEFAULT, seed=4, scenario="moving-target")
+    v_dt = 0.15 * 0.008
+    for _ in range(3):
+        _, infos = env.reset()
+        assert all(infos[a]["pos_error_m"] < 1e-9 for a in env.agents)
+        still = {a: np.zeros(8, dtype=np.float32) for a in env.agents}
+        cycles, errors = 0, []
+        while env.agents:
+            _, _, terminations, truncations, infos = env.step(still)
+            cycles += 1
+            if cycles <= 375:
+                # On or near a target that is still moving: no arm may count as reached.
+                assert not any(terminations.values())
+                errors.append(max(i["pos_error_m"] for i in infos.values()))
+                assert errors[-1] <= cycles * v_dt + 1e-9
+        # The still arms are left behind and the round ends at its limit, 375 + 250 cycles.
+        assert cycles == 625 and all(truncations.values())
+        assert errors[-1] > 0.05

@@ -23,6 +23,9 @@ enum ScenarioArg {
     Random,
     FixedOrientation,
     CollisionProne,
+    /// Beyond the paper: targets that move while the planner acts (not part of `all`).
+    MovingTarget,
+    /// Tables 5–7.
     All,
 }
 
@@ -105,6 +108,7 @@ fn run() -> Result<()> {
             ScenarioArg::Random => &[Scenario::Random],
             ScenarioArg::FixedOrientation => &[Scenario::FixedOrientation],
             ScenarioArg::CollisionProne => &[Scenario::CollisionProne],
+            ScenarioArg::MovingTarget => &[Scenario::MovingTarget],
             ScenarioArg::All => &[
                 Scenario::Random,
                 Scenario::FixedOrientation,

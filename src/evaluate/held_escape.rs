@@ -7,7 +7,7 @@
 
 use dual_arm_env::ArmSide;
 use dual_arm_env::env::DualArmEnv;
-use dual_arm_env::planners::{Command, Planner};
+use dual_arm_env::planners::{Command, Planner, Replanning};
 use dual_arm_env::task::Task;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -55,5 +55,9 @@ impl Planner for HeldEscape {
             }
         }
         command
+    }
+
+    fn replanning(&self) -> Replanning {
+        self.inner.replanning()
     }
 }

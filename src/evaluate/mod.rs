@@ -21,7 +21,7 @@ pub use report::{markdown_tables, write_results};
 pub use results::{EvalResults, ScenarioResults};
 pub use runner::{TaskListSpec, evaluate, evaluate_scenario};
 pub use sac_planner::{SacPlanner, resolve_checkpoint};
-pub use summary::{EventShares, PlannerSummary};
+pub use summary::{EventShares, PlannerSummary, ReplanningShares, TrackingSummary, mean_and_p95};
 pub use table8::{
     Table8, Table8Line, Table8Rates, Table8Row, Table8Run, lines_of, markdown as table8_markdown,
     table8,

@@ -5,11 +5,13 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use dual_arm_env::DualArmRobot;
-use dual_arm_env::config::Scenario;
+use dual_arm_env::config::{EnvConfig, Scenario};
+use dual_arm_env::moving_target::TargetPath;
 use dual_arm_env::planners::EpisodeRecord;
+use dual_arm_env::task::{Task, TaskSampler};
 use serde::Serialize;
 
-use super::results::{EvalResults, create_dir};
+use super::results::{EvalResults, ScenarioResults, create_dir};
 use super::{EvalError, EvalOptions, PlannerSummary};
 
 fn table_number(s: Scenario) -> &'static str {
@@ -17,7 +19,37 @@ fn table_number(s: Scenario) -> &'static str {
         Scenario::Random => "Table 5 — completely random tasks",
         Scenario::FixedOrientation => "Table 6 — random positions, fixed orientation",
         Scenario::CollisionProne => "Table 7 — collision-prone zone (|y| ≤ 0.20 m)",
+        Scenario::MovingTarget => "Beyond the paper — moving targets",
     }
+}
+
+/// The moving-target table: tracking while the targets move, replanning's cost.
+fn moving_target_table(md: &mut String, s: &ScenarioResults, env: &EnvConfig) {
+    let m = &env.moving_target;
+    let _ = writeln!(
+        md,
+        "Targets move for {} s at up to {} m/s and {} rad/s, then stop; success: both arms within the tolerances within {} s of the stop.\n",
+        m.duration_s, m.speed_m_s, m.rate_rad_s, m.settle_s
+    );
+    md.push_str("| Moving targets | Position error mean (cm) | p95 (cm) | Orientation error mean (°) | p95 (°) | Replans / task | Deadline misses / task | Cycles waited / task |\n");
+    md.push_str("|---|---|---|---|---|---|---|---|\n");
+    for ((kind, _), m) in s.records.iter().zip(&s.summaries) {
+        let t = m.tracking.as_ref();
+        let r = &m.replanning_per_task;
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {:.1} | {:.1} | {:.1} |",
+            kind.table_name(),
+            opt(t.map(|t| 100.0 * t.position_mean_m), 2),
+            opt(t.map(|t| 100.0 * t.position_p95_m), 2),
+            opt(t.map(|t| t.angle_mean_rad.to_degrees()), 2),
+            opt(t.map(|t| t.angle_p95_rad.to_degrees()), 2),
+            r.replans,
+            r.deadline_misses,
+            r.wait_cycles,
+        );
+    }
+    md.push('\n');
 }
 
 fn opt(v: Option<f64>, digits: usize) -> String {
@@ -36,7 +68,11 @@ pub fn markdown_tables(results: &EvalResults, options: &EvalOptions) -> String {
             options.seed,
             options.range,
             results.env.mode,
-            results.env.max_steps,
+            match s.scenario {
+                Scenario::MovingTarget =>
+                    results.env.moving_target.round_cycles(results.env.cycle_s),
+                _ => results.env.max_steps,
+            },
             if options.held_escape > 0.0 {
                 format!(
                     ", held escape {} for tool-action planners",
@@ -85,6 +121,9 @@ pub fn markdown_tables(results: &EvalResults, options: &EvalOptions) -> String {
             );
         }
         md.push('\n');
+        if s.scenario == Scenario::MovingTarget {
+            moving_target_table(&mut md, s, &results.env);
+        }
     }
     md.push_str("Rates: share of tasks with at least one event of the kind. Time to target and tool path (per arm) over the successful tasks. Success: both tools within 0.01 m and quaternion distance 0.2 before the timeout; events never stop a task.\n");
     md.push_str("Per arm: share of arms (two per task) until each reached. Authors' count: as the authors' evaluation script (train/src/test_run.py) counts, per arm: self-collision, joint limit and reach on two consecutive cycles, singularity on a cycle after the first six that the arm outlives.\n");
@@ -125,6 +164,22 @@ pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), EvalError> {
         path: path.to_path_buf(),
         source,
     })
+}
+
+/// The task as its picture marks it: with moving targets, the targets where they stopped.
+fn pictured_task(robot: &DualArmRobot, env: &EnvConfig, scenario: Scenario, task: &Task) -> Task {
+    let sampler = TaskSampler::new(env, scenario);
+    let Some(path) = (scenario == Scenario::MovingTarget)
+        .then(|| TargetPath::of_task(robot, &sampler, task))
+        .flatten()
+    else {
+        return *task;
+    };
+    let [r, l] = path.at(usize::MAX);
+    let mut task = *task;
+    (task.right.target_tool, task.right.target_joints) = (r.tool, r.joints);
+    (task.left.target_tool, task.left.target_joints) = (l.tool, l.joints);
+    task
 }
 
 /// Prints nothing; writes results.md, results.json, rates.png and the trajectory pictures.
@@ -181,12 +236,8 @@ pub fn write_results(
                     kind.name(),
                     r.task_index
                 );
-                super::plots::write_trajectory_picture(
-                    &dir.join(name),
-                    robot,
-                    r,
-                    &s.tasks[r.task_index],
-                )?;
+                let task = pictured_task(robot, &results.env, s.scenario, &s.tasks[r.task_index]);
+                super::plots::write_trajectory_picture(&dir.join(name), robot, r, &task)?;
             }
         }
     }

@@ -10,7 +10,7 @@ use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::DualArmEnv;
 use dual_arm_env::planners::{
     ArmAnglePath, EpisodeOptions, EpisodeRecord, JointLinear, Planner, RrtConfig, RrtConnect,
-    WorkspaceLinear, run_episode, sample_tasks,
+    RrtReplan, WorkspaceLinear, run_episode, sample_tasks,
 };
 use dual_arm_env::task::TaskSampler;
 use dual_arm_env::vec_env::env_seed;
@@ -60,9 +60,13 @@ pub fn evaluate_scenario(
     let sampler = TaskSampler::new(env, scenario);
     let tasks = sample_tasks(robot, &sampler, range, n, seed)?;
     let curriculum = Curriculum::final_values(env.curriculum);
-    // The env's own first task is never used: `run_episode` starts the given one.
+    // The env's own first task is never used: `run_episode` starts the given one (moving
+    // targets need the scenario to move them).
     let env_cfg = EnvConfig {
-        scenario: Scenario::Random,
+        scenario: match scenario {
+            Scenario::MovingTarget => Scenario::MovingTarget,
+            _ => Scenario::Random,
+        },
         ..env.clone()
     };
     let mut planner_records = Vec::new();
@@ -73,15 +77,21 @@ pub fn evaluate_scenario(
             .map(|(i, task)| -> Result<EpisodeRecord, EvalError> {
                 let mut env = DualArmEnv::new(Arc::clone(robot), &env_cfg, 0, 1.0)?;
                 let mut planner: Box<dyn Planner> = match kind {
-                    PlannerKind::JointLinear => Box::new(JointLinear::default()),
+                    PlannerKind::JointLinear => Box::new(JointLinear),
                     PlannerKind::WorkspaceLinear => Box::new(WorkspaceLinear::default()),
                     PlannerKind::WorkspaceLinearHeld => Box::new(WorkspaceLinear {
                         arm_angle: ArmAnglePath::Held,
                     }),
-                    PlannerKind::RrtConnect => Box::new(RrtConnect::new(RrtConfig {
-                        seed,
-                        ..RrtConfig::default()
-                    })),
+                    PlannerKind::RrtConnect => {
+                        let config = RrtConfig {
+                            seed,
+                            ..RrtConfig::default()
+                        };
+                        match scenario {
+                            Scenario::MovingTarget => Box::new(RrtReplan::new(config, &curriculum)),
+                            _ => Box::new(RrtConnect::new(config)),
+                        }
+                    }
                     PlannerKind::Sac => Box::new(sac.ok_or(EvalError::MissingCheckpoint)?.clone()),
                 };
                 if held_escape > 0.0 {

@@ -1,7 +1,7 @@
 //! `PlannerSummary`: the rates and means of Tables 5–7 from a list of episode records.
 
 use dual_arm_env::env::Events;
-use dual_arm_env::planners::EpisodeRecord;
+use dual_arm_env::planners::{EpisodeRecord, Tracking};
 use serde::{Deserialize, Serialize};
 
 /// One planner on one scenario's task list.
@@ -38,6 +38,70 @@ pub struct PlannerSummary {
     pub mean_plan_time_ms: f64,
     /// Mean command time per cycle (ms), averaged over the tasks.
     pub mean_cycle_time_ms: f64,
+    /// With moving targets: both tools' errors over every cycle the targets moved, all tasks
+    /// pooled.
+    #[serde(default)]
+    pub tracking: Option<TrackingSummary>,
+    /// Replans, deadline misses and cycles waited for plans, per task (replanning planners).
+    #[serde(default)]
+    pub replanning_per_task: ReplanningShares,
+}
+
+/// Tracking errors while the targets move: mean and 95th percentile (nearest rank).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrackingSummary {
+    /// Mean position error (m).
+    pub position_mean_m: f64,
+    /// 95th percentile of the position error (m).
+    pub position_p95_m: f64,
+    /// Mean orientation error (rad).
+    pub angle_mean_rad: f64,
+    /// 95th percentile of the orientation error (rad).
+    pub angle_p95_rad: f64,
+}
+
+/// [`Replanning`](dual_arm_env::planners::Replanning) per task, averaged.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ReplanningShares {
+    /// Plans after the first.
+    pub replans: f64,
+    /// Plans that took longer than one cycle.
+    pub deadline_misses: f64,
+    /// Cycles the arms held while planning.
+    pub wait_cycles: f64,
+}
+
+/// The mean and the nearest-rank 95th percentile of `values` (`None` when empty).
+pub fn mean_and_p95(values: &[f32]) -> Option<(f64, f64)> {
+    if values.is_empty() {
+        return None;
+    }
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f32::total_cmp);
+    let rank = (0.95 * sorted.len() as f64).ceil() as usize;
+    let mean = values.iter().map(|&v| f64::from(v)).sum::<f64>() / values.len() as f64;
+    Some((mean, f64::from(sorted[rank.max(1) - 1])))
+}
+
+impl TrackingSummary {
+    /// Pooled over the records that tracked moving targets (`None` if none did).
+    fn of(records: &[EpisodeRecord]) -> Option<Self> {
+        let pooled = |f: fn(&Tracking) -> &Vec<f32>| -> Vec<f32> {
+            records
+                .iter()
+                .filter_map(|r| r.tracking.as_ref())
+                .flat_map(|t| f(t).iter().copied())
+                .collect()
+        };
+        let (position_mean_m, position_p95_m) = mean_and_p95(&pooled(|t| &t.position_m))?;
+        let (angle_mean_rad, angle_p95_rad) = mean_and_p95(&pooled(|t| &t.angle_rad))?;
+        Some(Self {
+            position_mean_m,
+            position_p95_m,
+            angle_mean_rad,
+            angle_p95_rad,
+        })
+    }
 }
 
 /// Shares with each event kind (%).
@@ -121,6 +185,35 @@ impl PlannerSummary {
             mean_plan_time_ms: mean(records.iter().map(|r| 1e3 * r.plan_time_s)).unwrap_or(0.0),
             mean_cycle_time_ms: mean(records.iter().map(|r| 1e3 * r.command_time_per_cycle_s))
                 .unwrap_or(0.0),
+            tracking: TrackingSummary::of(records),
+            replanning_per_task: ReplanningShares {
+                replans: mean(records.iter().map(|r| f64::from(r.replanning.replans)))
+                    .unwrap_or(0.0),
+                deadline_misses: mean(
+                    records
+                        .iter()
+                        .map(|r| f64::from(r.replanning.deadline_misses)),
+                )
+                .unwrap_or(0.0),
+                wait_cycles: mean(records.iter().map(|r| f64::from(r.replanning.wait_cycles)))
+                    .unwrap_or(0.0),
+            },
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::mean_and_p95;
+
+    #[test]
+    fn the_95th_percentile_is_the_nearest_rank() {
+        // 1..=100 shuffled: mean 50.5, the 95th value 95; 1..=10: rank ⌈9.5⌉ = 10.
+        let mut v: Vec<f32> = (1..=100).map(|i| i as f32).collect();
+        v.reverse();
+        assert_eq!(mean_and_p95(&v), Some((50.5, 95.0)));
+        let v: Vec<f32> = (1..=10).map(|i| i as f32).collect();
+        assert_eq!(mean_and_p95(&v), Some((5.5, 10.0)));
+        assert_eq!(mean_and_p95(&[]), None);
     }
 }

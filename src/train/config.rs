@@ -132,6 +132,13 @@ impl TrainConfig {
                 self.sac.n_buffers, self.env.num_envs
             ));
         }
+        if self.env.scenario == dual_arm_env::config::Scenario::MovingTarget {
+            // A checkpoint's snapshot does not hold the round's target path.
+            return Err(
+                "env.scenario = \"moving-target\": an evaluation scenario (evaluate --scenario moving-target); training on it is not supported"
+                    .to_string(),
+            );
+        }
         if self.sac.action_dim != 8 {
             return Err(format!(
                 "sac.action_dim = {}: the environment's action has 8 values (Δp 3, Δq 4, Δφ 1)",

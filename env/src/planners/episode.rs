@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use super::planner::{Command, Planner};
+use super::planner::{Command, Planner, Replanning};
 use crate::curriculum::Curriculum;
 use crate::env::{DualArmEnv, EnvError, Events};
 use crate::robot::ArmSide;
@@ -102,9 +102,30 @@ pub struct EpisodeRecord {
     pub plan_time_s: f64,
     /// Mean wall time of one cycle's command (s).
     pub command_time_per_cycle_s: f64,
+    /// Replanning's cost (planners that replan while they act).
+    pub replanning: Replanning,
+    /// With moving targets: both tools' errors after every cycle the targets moved.
+    #[serde(skip)]
+    pub tracking: Option<Tracking>,
     /// Joints [right, left] at the start and after every cycle, if recorded.
     #[serde(skip)]
     pub trajectory: Option<Vec<[[f64; 7]; 2]>>,
+}
+
+/// Both tools' distance from their moving targets, after each cycle they moved (both arms'
+/// values, right then left per cycle).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Tracking {
+    /// Position error (m).
+    pub position_m: Vec<f32>,
+    /// Orientation error: the angle of the rotation from tool to target (rad).
+    pub angle_rad: Vec<f32>,
+}
+
+/// The angle of the rotation between two unit quaternions [w, x, y, z] (rad).
+pub fn rotation_angle_rad(a: &[f64; 4], b: &[f64; 4]) -> f64 {
+    let dot: f64 = a.iter().zip(b).map(|(x, y)| x * y).sum();
+    2.0 * dot.abs().min(1.0).acos()
 }
 
 impl EpisodeRecord {
@@ -146,6 +167,10 @@ pub fn run_episode(
     let mut reached_cycle = [None; 2];
     let mut path_length_m = [0.0; 2];
     let mut command_time_s = 0.0;
+    let mut tracking = env.moving_cycles().map(|n| Tracking {
+        position_m: Vec::with_capacity(2 * n),
+        angle_rad: Vec::with_capacity(2 * n),
+    });
     loop {
         let before = ArmSide::BOTH.map(|s| env.arm_fk(s).tool.translation.vector);
         let started = Instant::now();
@@ -172,6 +197,18 @@ pub fn run_episode(
         if let Some(t) = &mut trajectory {
             t.push(joints_pair(env));
         }
+        if let Some(t) = &mut tracking
+            && env
+                .moving_cycles()
+                .is_some_and(|n| result.cycle_in_round <= n)
+        {
+            for side in ArmSide::BOTH {
+                t.position_m.push(env.pos_error_m(side) as f32);
+                let target = env.goal(side).pose.quat;
+                t.angle_rad
+                    .push(rotation_angle_rad(&env.tool_quat(side), &target) as f32);
+            }
+        }
         if result.round_ended {
             let cycles = result.cycle_in_round;
             return Ok(EpisodeRecord {
@@ -189,6 +226,8 @@ pub fn run_episode(
                 path_length_m,
                 plan_time_s,
                 command_time_per_cycle_s: command_time_s / cycles as f64,
+                replanning: planner.replanning(),
+                tracking,
                 trajectory,
             });
         }

@@ -12,19 +12,17 @@ use crate::task::Task;
 /// clamp, which acts on steps strictly above its limit (default: 0.99).
 pub const SPEED_MARGIN: f64 = 0.99;
 
-/// Joint-space interpolation to the target joints.
+/// Joint-space interpolation to the target joints, re-aimed every cycle at the env's target
+/// joints (the task's, or a moving target's configuration).
 #[derive(Clone, Debug, Default)]
-pub struct JointLinear {
-    targets_rad: [[f64; 7]; 2],
-}
+pub struct JointLinear;
 
 impl Planner for JointLinear {
     fn name(&self) -> &str {
         "joint-linear"
     }
 
-    fn plan(&mut self, _env: &DualArmEnv, task: &Task) -> bool {
-        self.targets_rad = [task.right.target_joints, task.left.target_joints];
+    fn plan(&mut self, _env: &DualArmEnv, _task: &Task) -> bool {
         true
     }
 
@@ -32,8 +30,7 @@ impl Planner for JointLinear {
         // From the joints the arm actually has: after a hold (or tracking lag in dynamic mode)
         // it continues on the line to the target instead of jumping ahead in time.
         let max_step = SPEED_MARGIN * env.config().planner_joint_step_rad();
-        let step =
-            |side: ArmSide, i: usize| sync_step(env.joints(side), &self.targets_rad[i], max_step);
-        Command::Joints([step(ArmSide::Right, 0), step(ArmSide::Left, 1)])
+        let step = |side: ArmSide| sync_step(env.joints(side), env.target_joints(side), max_step);
+        Command::Joints([step(ArmSide::Right), step(ArmSide::Left)])
     }
 }

@@ -1,6 +1,8 @@
 //! The `Planner` trait: once per task a (possibly empty) planning phase, then one command per
 //! 8 ms cycle for both arms, as tool actions or as joint targets.
 
+use serde::{Deserialize, Serialize};
+
 use crate::env::DualArmEnv;
 use crate::task::Task;
 
@@ -26,6 +28,23 @@ pub trait Planner {
 
     /// Both arms' command for the next cycle, from the current state.
     fn command(&mut self, env: &DualArmEnv) -> Command;
+
+    /// What replanning cost in this task (planners that replan while they act).
+    fn replanning(&self) -> Replanning {
+        Replanning::default()
+    }
+}
+
+/// A replanning planner's cost in one task: its planning time is charged against the 8 ms cycle,
+/// the arms waiting while it plans.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Replanning {
+    /// Plans made after the first.
+    pub replans: u32,
+    /// Replans that took longer than one cycle.
+    pub deadline_misses: u32,
+    /// Cycles the arms held while a plan was computed.
+    pub wait_cycles: u32,
 }
 
 /// One synchronous joint-space step from `current` toward `goal`: the whole difference scaled so

@@ -10,8 +10,7 @@ use super::joint_linear::SPEED_MARGIN;
 use super::planner::{Command, Planner, sync_step};
 use crate::env::DualArmEnv;
 use crate::robot::{ArmSide, DualArmRobot};
-use crate::task::{Task, pair_in_collision};
-use crate::vec_env::env_seed;
+use crate::task::{Task, hash_task, pair_in_collision};
 
 /// Both arms' joints: right 0..7, left 7..14 (rad).
 pub type Joints14 = [f64; 14];
@@ -306,25 +305,13 @@ impl RrtConnect {
     }
 }
 
-/// A per-task seed from the planner seed and the task's joints, so a task plans the same
-/// whatever order or thread it runs in.
-fn task_seed(seed: u64, task: &Task) -> u64 {
-    let mut h = seed;
-    for arm in [&task.right, &task.left] {
-        for v in arm.start_joints.iter().chain(&arm.target_joints) {
-            h = env_seed(h ^ v.to_bits(), 0);
-        }
-    }
-    h
-}
-
 impl Planner for RrtConnect {
     fn name(&self) -> &str {
         "rrt-connect"
     }
 
     fn plan(&mut self, env: &DualArmEnv, task: &Task) -> bool {
-        let mut rng = ChaCha8Rng::seed_from_u64(task_seed(self.config.seed, task));
+        let mut rng = ChaCha8Rng::seed_from_u64(hash_task(self.config.seed, task));
         let start = join(&task.right.start_joints, &task.left.start_joints);
         let goal = join(&task.right.target_joints, &task.left.target_joints);
         let limits = env.config().collision_limits.as_array();

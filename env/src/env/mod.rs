@@ -19,6 +19,7 @@ use crate::curriculum::Curriculum;
 pub use crate::error::EnvError;
 use crate::hindsight::{HindsightGoal, ToolPose};
 use crate::kinematics::{ArmFk, PoseGeometry};
+use crate::moving_target::TargetPath;
 use crate::observation::{FULL_OBS_DIM, ObservationSpec};
 use crate::reward::{DenseReward, dense_reward};
 use crate::robot::{ArmSide, DualArmRobot};
@@ -28,6 +29,8 @@ pub use crate::snapshot::{ArmSnapshot, EnvSnapshot, MeasuredArm};
 pub use crate::step_result::{ArmStep, Observation, StepResult};
 use crate::task::Task;
 use crate::world::DynamicWorld;
+
+mod targets;
 
 /// One dual-arm environment.
 pub struct DualArmEnv {
@@ -48,6 +51,8 @@ pub struct DualArmEnv {
     held: [bool; 2],
     world: Option<DynamicWorld>,
     tracking_error_rad: f64,
+    /// The round's moving targets (`moving-target` scenario only).
+    target_path: Option<TargetPath>,
 }
 
 /// One cycle's rewards and termination, per arm.
@@ -92,6 +97,7 @@ impl DualArmEnv {
             held: [false; 2],
             world,
             tracking_error_rad: 0.0,
+            target_path: None,
         };
         env.start_round(task);
         Ok(env)
@@ -232,9 +238,20 @@ impl DualArmEnv {
         Ok(())
     }
 
-    /// Starts a new round with the given task (evaluation).
+    /// Starts a new round with the given task (evaluation). In the `moving-target` scenario each
+    /// target starts at its arm's start pose and moves along the task's [`TargetPath`].
     pub fn start_round(&mut self, task: Task) {
         self.arms = ArmState::of_task(&self.robot, &task);
+        self.target_path = (self.config.scenario == Scenario::MovingTarget)
+            .then(|| TargetPath::of_task(&self.robot, &self.sampler, &task))
+            .flatten();
+        if self.target_path.is_some() {
+            // The target starts on the tool: its quaternion sign is the tool's.
+            for arm in &mut self.arms {
+                arm.target_quat = arm.quat;
+            }
+            self.move_targets(0);
+        }
         if let Some(world) = &mut self.world {
             world.set_joints(&task.right.start_joints, &task.left.start_joints);
         }
@@ -302,12 +319,19 @@ impl DualArmEnv {
         let previous_tool = self.arms.map(|a| a.fk.tool.translation.vector);
         self.move_arms(&proposals)?;
         self.cycle_in_round += 1;
-        let scores = self.score(&proposals, &previous_tool, active, curriculum);
+        let mut scores = self.score(&proposals, &previous_tool, active, curriculum);
+        // No arm reaches a target that is still moving; the targets move after the cycle's
+        // scores (an arm is judged against the target it acted on).
+        let moving = self
+            .moving_cycles()
+            .is_some_and(|n| self.cycle_in_round <= n);
+        scores.terminated = scores.terminated.map(|t| t && !moving);
         for (arm, t) in self.arms.iter_mut().zip(scores.terminated) {
             arm.reached |= t;
         }
+        self.move_targets(self.cycle_in_round);
         let succeeded = self.arms[0].reached && self.arms[1].reached;
-        let timed_out = !succeeded && self.cycle_in_round >= self.config.max_steps;
+        let timed_out = !succeeded && self.cycle_in_round >= self.round_cycles();
         self.round_over = succeeded || timed_out;
         let collision_indices = self.refresh_observations();
         self.held = [0, 1].map(|i| active[i] && !proposals[i].moves);
@@ -406,48 +430,6 @@ impl DualArmEnv {
         scores
     }
 
-    /// Sets both arms to measured joints and given targets, as a deployed planner does every
-    /// cycle, and starts a fresh round there: cycle counter 0, not over. An arm already within
-    /// the `curriculum` tolerances of its target counts as reached, so that the next
-    /// [`Self::step`] holds it exactly as training holds a reached arm; the returned flags are
-    /// these *reached* flags. Observations (and the collision indices) are recomputed from the
-    /// measured joints.
-    ///
-    /// `keep_quat_sign`: choose each tool quaternion's sign continuous with the previous state's
-    /// (as consecutive training cycles do); `false` starts with w ≥ 0 (as a new round does).
-    /// In `dynamic` mode the bodies restart at rest at the measured joints. Allocates nothing.
-    ///
-    /// # Errors
-    /// [`EnvError::NonFiniteJoints`] / [`EnvError::NonFiniteTarget`] for NaN or infinite input
-    /// (the environment is left unchanged).
-    pub fn set_measured_state(
-        &mut self,
-        arms: &[MeasuredArm; 2],
-        keep_quat_sign: bool,
-        curriculum: &Curriculum,
-    ) -> Result<[bool; 2], EnvError> {
-        for side in ArmSide::BOTH {
-            arms[index(side)].check_finite(side)?;
-        }
-        let mut reached = [false; 2];
-        for side in ArmSide::BOTH {
-            let i = index(side);
-            let s = &mut self.arms[i];
-            arms[i].apply_to(self.robot.arm(side), s, keep_quat_sign);
-            s.reached = s.within_tolerances(curriculum);
-            reached[i] = s.reached;
-        }
-        if let Some(world) = &mut self.world {
-            world.set_joints(&arms[0].joints_rad, &arms[1].joints_rad);
-        }
-        self.cycle_in_round = 0;
-        self.round_over = false;
-        self.held = [false; 2];
-        self.tracking_error_rad = 0.0;
-        self.refresh_observations();
-        Ok(reached)
-    }
-
     /// Recomputes both observations; returns both arms' collision indices.
     fn refresh_observations(&mut self) -> [[f64; 15]; 2] {
         let d = pair_distances(&self.robot, &self.arms[0].fk, &self.arms[1].fk);
@@ -471,8 +453,10 @@ impl DualArmEnv {
         }
     }
 
-    /// Continues from a snapshot (in `dynamic` mode the bodies restart at rest there).
+    /// Continues from a snapshot (in `dynamic` mode the bodies restart at rest there). Moving
+    /// targets are not part of a snapshot: a restored round's targets stay where they are.
     pub fn restore(&mut self, snapshot: &EnvSnapshot) {
+        self.target_path = None;
         for side in ArmSide::BOTH {
             let i = index(side);
             snapshot.arms[i].restore_into(self.robot.arm(side), &mut self.arms[i]);

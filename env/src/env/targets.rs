@@ -1,0 +1,83 @@
+//! Where the arms' targets come from besides the task: the moving-target scenario's paths
+//! ([`TargetPath`]), and a deployed planner's measured state with its given targets.
+
+use super::{DualArmEnv, EnvError, MeasuredArm, index};
+use crate::curriculum::Curriculum;
+use crate::moving_target::TargetPath;
+use crate::robot::ArmSide;
+
+impl DualArmEnv {
+    /// With moving targets, how many cycles they move (`None`: static targets).
+    pub fn moving_cycles(&self) -> Option<usize> {
+        self.target_path.as_ref().map(TargetPath::moving_cycles)
+    }
+
+    /// The cycles after which a round is truncated: `max_steps`, or with moving targets their
+    /// moving and settling time (`env.moving_target`).
+    pub fn round_cycles(&self) -> usize {
+        match &self.target_path {
+            Some(_) => self.config.moving_target.round_cycles(self.config.cycle_s),
+            None => self.config.max_steps,
+        }
+    }
+
+    /// Both targets to where their path has them after `cycle` cycles (no-op for static ones).
+    pub(super) fn move_targets(&mut self, cycle: usize) {
+        let Some(path) = self
+            .target_path
+            .as_ref()
+            .filter(|p| cycle <= p.moving_cycles())
+        else {
+            return;
+        };
+        let points = path.at(cycle);
+        for side in ArmSide::BOTH {
+            let (i, p) = (index(side), &points[index(side)]);
+            self.arms[i].set_target(self.robot.arm(side), p.tool, &p.joints);
+        }
+    }
+
+    /// Sets both arms to measured joints and given targets, as a deployed planner does every
+    /// cycle, and starts a fresh round there: cycle counter 0, not over. An arm already within
+    /// the `curriculum` tolerances of its target counts as reached, so that the next
+    /// [`Self::step`] holds it exactly as training holds a reached arm; the returned flags are
+    /// these *reached* flags. Observations (and the collision indices) are recomputed from the
+    /// measured joints.
+    ///
+    /// `keep_quat_sign`: choose each tool quaternion's sign continuous with the previous state's
+    /// (as consecutive training cycles do); `false` starts with w ≥ 0 (as a new round does).
+    /// In `dynamic` mode the bodies restart at rest at the measured joints. Allocates nothing.
+    ///
+    /// # Errors
+    /// [`EnvError::NonFiniteJoints`] / [`EnvError::NonFiniteTarget`] for NaN or infinite input
+    /// (the environment is left unchanged).
+    pub fn set_measured_state(
+        &mut self,
+        arms: &[MeasuredArm; 2],
+        keep_quat_sign: bool,
+        curriculum: &Curriculum,
+    ) -> Result<[bool; 2], EnvError> {
+        for side in ArmSide::BOTH {
+            arms[index(side)].check_finite(side)?;
+        }
+        let mut reached = [false; 2];
+        for side in ArmSide::BOTH {
+            let i = index(side);
+            let s = &mut self.arms[i];
+            arms[i].apply_to(self.robot.arm(side), s, keep_quat_sign);
+            s.reached = s.within_tolerances(curriculum);
+            reached[i] = s.reached;
+        }
+        if let Some(world) = &mut self.world {
+            world.set_joints(&arms[0].joints_rad, &arms[1].joints_rad);
+        }
+        // A deployed planner's targets are what it is given, nothing moves them.
+        self.target_path = None;
+        self.cycle_in_round = 0;
+        self.round_over = false;
+        self.held = [false; 2];
+        self.tracking_error_rad = 0.0;
+        self.refresh_observations();
+        Ok(reached)
+    }
+}
