@@ -345,6 +345,9 @@ pub struct MovingTargetConfig {
     /// How long after the stop both arms have to be within the tolerances (default: 2 s); the
     /// round's time limit is `duration_s + settle_s`.
     pub settle_s: f64,
+    /// Share of the rounds of other scenarios (training) that are moving-target rounds instead
+    /// (default: 0).
+    pub share: f64,
 }
 
 impl Default for MovingTargetConfig {
@@ -354,6 +357,7 @@ impl Default for MovingTargetConfig {
             rate_rad_s: 0.5,
             duration_s: 3.0,
             settle_s: 2.0,
+            share: 0.0,
         }
     }
 }
@@ -548,6 +552,12 @@ impl EnvConfig {
         positive("moving_target.rate_rad_s", m.rate_rad_s)?;
         positive("moving_target.duration_s", m.duration_s)?;
         positive("moving_target.settle_s", m.settle_s)?;
+        check(
+            (0.0..=1.0).contains(&m.share),
+            "moving_target.share",
+            m.share,
+            "must be in [0, 1]",
+        )?;
         check(self.num_envs >= 1, "num_envs", self.num_envs, "must be ≥ 1")?;
         if let Some(ranges) = &self.task_joint_ranges_deg {
             check(

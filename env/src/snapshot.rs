@@ -125,4 +125,8 @@ pub struct EnvSnapshot {
     pub round_over: bool,
     /// The task sampler's RNG.
     pub rng: ChaCha8Rng,
+    /// A round with moving targets: its task's start and target joints [right start, right
+    /// target, left start, left target], from which its target path is rebuilt.
+    #[serde(default)]
+    pub moving_task: Option<[[f64; 7]; 4]>,
 }

@@ -187,3 +187,65 @@ fn rrt_connect_replans_as_the_targets_move_and_reaches_them_after_the_stop() {
     }
     assert!(successes >= 5, "{successes} of 6");
 }
+
+#[test]
+fn a_share_of_training_rounds_moves_and_a_moving_round_resumes_exactly_from_a_snapshot() {
+    let (moving, robot) = shipped();
+    let mut config = EnvConfig {
+        scenario: Scenario::Random,
+        ..moving
+    };
+    config.moving_target.share = 0.5;
+    let curriculum = Curriculum::final_values(config.curriculum);
+    let mut env = DualArmEnv::new(Arc::clone(&robot), &config, 5, 1.0).unwrap();
+    let mut moving_rounds = 0;
+    for _ in 0..200 {
+        env.reset(1.0).unwrap();
+        moving_rounds += usize::from(env.moving_cycles().is_some());
+    }
+    // Binomial(200, 0.5): 100 ± 7; outside 70..130 is a broken share.
+    assert!(
+        (70..=130).contains(&moving_rounds),
+        "{moving_rounds} of 200"
+    );
+    while env.moving_cycles().is_none() {
+        env.reset(1.0).unwrap();
+    }
+    let actions = |k: usize| {
+        let a = ((k as f32) * 0.37).sin();
+        [
+            [a, -a, 0.5 * a, 0.0, 0.1, -0.1, 0.0, a],
+            [-a, a, 0.2, 0.1, 0.0, 0.0, -0.1, 0.0],
+        ]
+    };
+    for k in 0..100 {
+        env.step(&actions(k), &curriculum).unwrap();
+    }
+    // Through serde, as a checkpoint stores it.
+    let text = serde_json::to_string(&env.snapshot()).unwrap();
+    let mut resumed = DualArmEnv::new(Arc::clone(&robot), &config, 99, 1.0).unwrap();
+    resumed.restore(&serde_json::from_str(&text).unwrap());
+    assert_eq!(resumed.moving_cycles(), env.moving_cycles());
+    for k in 100..400 {
+        let (a, b) = (
+            env.step(&actions(k), &curriculum).unwrap(),
+            resumed.step(&actions(k), &curriculum).unwrap(),
+        );
+        for side in ArmSide::BOTH {
+            let (x, y) = (a.arm(side), b.arm(side));
+            assert_eq!(x.observation, y.observation, "cycle {k}");
+            assert_eq!(
+                (x.reward, x.terminated, x.truncated),
+                (y.reward, y.terminated, y.truncated)
+            );
+        }
+        let (ta, tb) = (
+            env.target_tool(ArmSide::Left),
+            resumed.target_tool(ArmSide::Left),
+        );
+        assert_eq!(ta, tb);
+        if a.round_ended {
+            break;
+        }
+    }
+}

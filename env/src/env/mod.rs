@@ -8,7 +8,7 @@
 use std::sync::Arc;
 
 use nalgebra::Isometry3;
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 pub use crate::arm_state::target_joints_phi0;
@@ -27,9 +27,10 @@ pub use crate::safety::Events;
 use crate::safety::{Command, Proposal, SafetyLayer, pair_distances};
 pub use crate::snapshot::{ArmSnapshot, EnvSnapshot, MeasuredArm};
 pub use crate::step_result::{ArmStep, Observation, StepResult};
-use crate::task::Task;
+use crate::task::{Task, TaskSampler};
 use crate::world::DynamicWorld;
 
+mod checkpoint;
 mod targets;
 
 /// One dual-arm environment.
@@ -39,7 +40,7 @@ pub struct DualArmEnv {
     spec: ObservationSpec,
     /// Each arm's [`PoseGeometry`] ([right, left]).
     geometry: [PoseGeometry; 2],
-    sampler: crate::task::TaskSampler,
+    sampler: TaskSampler,
     limits_m: [f64; 15],
     rng: ChaCha8Rng,
     arms: [ArmState; 2],
@@ -51,8 +52,10 @@ pub struct DualArmEnv {
     held: [bool; 2],
     world: Option<DynamicWorld>,
     tracking_error_rad: f64,
-    /// The round's moving targets (`moving-target` scenario only).
+    /// The round's moving targets (`moving-target` scenario, or a `moving_target.share` round).
     target_path: Option<TargetPath>,
+    /// The task the round started with.
+    round_task: Task,
 }
 
 /// One cycle's rewards and termination, per arm.
@@ -71,7 +74,7 @@ impl DualArmEnv {
         range: f64,
     ) -> Result<Self, EnvError> {
         let limits_m = config.collision_limits.as_array();
-        let sampler = crate::task::TaskSampler::new(config, config.scenario);
+        let sampler = TaskSampler::new(config, config.scenario);
         let world = match config.mode {
             SimMode::Kinematic => None,
             SimMode::Dynamic => Some(DynamicWorld::new(&robot, &config.dynamics, config.cycle_s)?),
@@ -98,6 +101,7 @@ impl DualArmEnv {
             world,
             tracking_error_rad: 0.0,
             target_path: None,
+            round_task: task,
         };
         env.start_round(task);
         Ok(env)
@@ -231,18 +235,35 @@ impl DualArmEnv {
         self.rng = rng;
     }
 
-    /// Starts a new round with a task sampled at S = `range`.
+    /// Starts a new round with a task sampled at S = `range`; with `moving_target.share` > 0,
+    /// that share of the rounds are moving-target rounds.
     pub fn reset(&mut self, range: f64) -> Result<(), EnvError> {
-        let task = self.sampler.sample(&self.robot, range, &mut self.rng)?;
-        self.start_round(task);
+        let share = self.config.moving_target.share;
+        let moving = self.config.scenario == Scenario::MovingTarget
+            || (share > 0.0 && self.rng.random_bool(share));
+        let task = if moving && self.config.scenario != Scenario::MovingTarget {
+            let sampler = TaskSampler {
+                scenario: Scenario::MovingTarget,
+                ..self.sampler.clone()
+            };
+            sampler.sample(&self.robot, range, &mut self.rng)?
+        } else {
+            self.sampler.sample(&self.robot, range, &mut self.rng)?
+        };
+        self.begin_round(task, moving);
         Ok(())
     }
 
     /// Starts a new round with the given task (evaluation). In the `moving-target` scenario each
     /// target starts at its arm's start pose and moves along the task's [`TargetPath`].
     pub fn start_round(&mut self, task: Task) {
+        self.begin_round(task, self.config.scenario == Scenario::MovingTarget);
+    }
+
+    fn begin_round(&mut self, task: Task, moving: bool) {
         self.arms = ArmState::of_task(&self.robot, &task);
-        self.target_path = (self.config.scenario == Scenario::MovingTarget)
+        self.round_task = task;
+        self.target_path = moving
             .then(|| TargetPath::of_task(&self.robot, &self.sampler, &task))
             .flatten();
         if self.target_path.is_some() {
@@ -441,33 +462,6 @@ impl DualArmEnv {
             self.spec.write(&input, &mut self.observations[i]);
         }
         c
-    }
-
-    /// The state to continue from later ([`Self::restore`]).
-    pub fn snapshot(&self) -> EnvSnapshot {
-        EnvSnapshot {
-            arms: self.arms.each_ref().map(ArmSnapshot::of),
-            cycle_in_round: self.cycle_in_round,
-            round_over: self.round_over,
-            rng: self.rng.clone(),
-        }
-    }
-
-    /// Continues from a snapshot (in `dynamic` mode the bodies restart at rest there). Moving
-    /// targets are not part of a snapshot: a restored round's targets stay where they are.
-    pub fn restore(&mut self, snapshot: &EnvSnapshot) {
-        self.target_path = None;
-        for side in ArmSide::BOTH {
-            let i = index(side);
-            snapshot.arms[i].restore_into(self.robot.arm(side), &mut self.arms[i]);
-        }
-        if let Some(world) = &mut self.world {
-            world.set_joints(&snapshot.arms[0].joints, &snapshot.arms[1].joints);
-        }
-        self.cycle_in_round = snapshot.cycle_in_round;
-        self.round_over = snapshot.round_over;
-        self.rng = snapshot.rng.clone();
-        self.refresh_observations();
     }
 
     /// The scenario this environment samples.
