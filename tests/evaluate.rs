@@ -307,6 +307,7 @@ fn the_moving_target_scenario_reports_tracking_and_replanning_per_planner() {
     }
     let md = std::fs::read_to_string(out.join("results.md")).unwrap();
     assert!(md.contains("moving targets") && md.contains("Replans / task"));
+    assert!(md.contains("RRT-Connect (replanned)") && !md.contains("offline"));
     assert!(
         md.contains("timeout 625 cycles"),
         "3 s moving + 2 s settling"

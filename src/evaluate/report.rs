@@ -12,7 +12,7 @@ use dual_arm_env::task::{Task, TaskSampler};
 use serde::Serialize;
 
 use super::results::{EvalResults, ScenarioResults, create_dir};
-use super::{EvalError, EvalOptions, PlannerSummary};
+use super::{EvalError, EvalOptions, PlannerKind, PlannerSummary};
 
 fn table_number(s: Scenario) -> &'static str {
     match s {
@@ -39,7 +39,7 @@ fn moving_target_table(md: &mut String, s: &ScenarioResults, env: &EnvConfig) {
         let _ = writeln!(
             md,
             "| {} | {} | {} | {} | {} | {:.1} | {:.1} | {:.1} |",
-            kind.table_name(),
+            row_name(*kind, s.scenario),
             opt(t.map(|t| 100.0 * t.position_mean_m), 2),
             opt(t.map(|t| 100.0 * t.position_p95_m), 2),
             opt(t.map(|t| t.angle_mean_rad.to_degrees()), 2),
@@ -50,6 +50,14 @@ fn moving_target_table(md: &mut String, s: &ScenarioResults, env: &EnvConfig) {
         );
     }
     md.push('\n');
+}
+
+/// A planner's row label; RRT-Connect replans toward moving targets.
+fn row_name(kind: PlannerKind, scenario: Scenario) -> &'static str {
+    match (kind, scenario) {
+        (PlannerKind::RrtConnect, Scenario::MovingTarget) => "RRT-Connect (replanned), rrt-connect",
+        _ => kind.table_name(),
+    }
 }
 
 fn opt(v: Option<f64>, digits: usize) -> String {
@@ -88,7 +96,7 @@ pub fn markdown_tables(results: &EvalResults, options: &EvalOptions) -> String {
             let _ = writeln!(
                 md,
                 "| {} | {:.1}% | {:.1}% | {:.1}% | {:.1}% | {:.1}% | {} | {} | {:.2} | {:.4} |",
-                kind.table_name(),
+                row_name(*kind, s.scenario),
                 m.success_pct,
                 m.self_collision_pct,
                 m.joint_limit_pct,
