@@ -120,12 +120,14 @@ fn chain(robot: &DualArmRobot, right: bool, q: &[f64; 7]) -> [[f64; 3]; 4] {
 }
 
 /// A trajectory picture: both arms' link segments at evenly spaced cycles (fading in with
-/// time), the tool paths and the targets, top view (x–y) and side view (x–z).
+/// time), the tool paths and the targets (with moving targets, `target_paths` [right, left]: the
+/// targets' positions cycle by cycle, drawn wide and pale), top view (x–y) and side view (x–z).
 pub fn write_trajectory_picture(
     path: &Path,
     robot: &DualArmRobot,
     record: &EpisodeRecord,
     task: &Task,
+    target_paths: Option<&[Vec<[f64; 3]>; 2]>,
 ) -> Result<(), PlotError> {
     let Some(traj) = record.trajectory.as_ref() else {
         return Ok(());
@@ -205,6 +207,13 @@ pub fn write_trajectory_picture(
                         color.mix(alpha).stroke_width(2),
                     )))?;
                 }
+            }
+            for (i, paths) in target_paths.iter().flat_map(|p| p.iter()).enumerate() {
+                let color = if i == 0 { RED } else { BLUE };
+                chart.draw_series(std::iter::once(PathElement::new(
+                    paths.iter().map(pt).collect::<Vec<_>>(),
+                    color.mix(0.25).stroke_width(5),
+                )))?;
             }
             for (right, color) in [(true, RED), (false, BLUE)] {
                 let tool_path: Vec<_> = traj

@@ -174,20 +174,31 @@ pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), EvalError> {
     })
 }
 
-/// The task as its picture marks it: with moving targets, the targets where they stopped.
-fn pictured_task(robot: &DualArmRobot, env: &EnvConfig, scenario: Scenario, task: &Task) -> Task {
+/// The task as its picture marks it (with moving targets, the targets where they stopped) and
+/// the moving targets' positions cycle by cycle.
+fn pictured_task(
+    robot: &DualArmRobot,
+    env: &EnvConfig,
+    scenario: Scenario,
+    task: &Task,
+) -> (Task, Option<[Vec<[f64; 3]>; 2]>) {
     let sampler = TaskSampler::new(env, scenario);
     let Some(path) = (scenario == Scenario::MovingTarget)
         .then(|| TargetPath::of_task(robot, &sampler, task))
         .flatten()
     else {
-        return *task;
+        return (*task, None);
+    };
+    let trace = |i: usize| -> Vec<[f64; 3]> {
+        (0..=path.moving_cycles())
+            .map(|k| path.at(k)[i].tool.translation.vector.into())
+            .collect()
     };
     let [r, l] = path.at(usize::MAX);
     let mut task = *task;
     (task.right.target_tool, task.right.target_joints) = (r.tool, r.joints);
     (task.left.target_tool, task.left.target_joints) = (l.tool, l.joints);
-    task
+    (task, Some([trace(0), trace(1)]))
 }
 
 /// Prints nothing; writes results.md, results.json, rates.png and the trajectory pictures.
@@ -244,8 +255,15 @@ pub fn write_results(
                     kind.name(),
                     r.task_index
                 );
-                let task = pictured_task(robot, &results.env, s.scenario, &s.tasks[r.task_index]);
-                super::plots::write_trajectory_picture(&dir.join(name), robot, r, &task)?;
+                let (task, moving) =
+                    pictured_task(robot, &results.env, s.scenario, &s.tasks[r.task_index]);
+                super::plots::write_trajectory_picture(
+                    &dir.join(name),
+                    robot,
+                    r,
+                    &task,
+                    moving.as_ref(),
+                )?;
             }
         }
     }
