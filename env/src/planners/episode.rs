@@ -103,6 +103,7 @@ pub struct EpisodeRecord {
     /// Mean wall time of one cycle's command (s).
     pub command_time_per_cycle_s: f64,
     /// Replanning's cost (planners that replan while they act).
+    #[serde(default)]
     pub replanning: Replanning,
     /// With moving targets: both tools' errors after every cycle the targets moved.
     #[serde(skip)]
