@@ -158,3 +158,20 @@ fn runs_that_are_no_row_or_draw_other_tasks_are_refused() {
 
     assert!(table8(&[], TASKS, 0, &fresh_dir("out-4")).is_err());
 }
+
+#[test]
+fn the_shipped_table_8_runs_are_one_row_each_and_re_evaluate_on_a_fresh_clone() {
+    // The trained runs the README's Table 8 comes from, as shipped in checkpoints/.
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("checkpoints");
+    let runs = [
+        root.join("default-cpu"),
+        root.join("default-cpu-seed1"),
+        root.join("ablation-no-constant"),
+    ];
+    let table = table8(&runs, TASKS, 0, &fresh_dir("shipped")).unwrap();
+    let rows: Vec<(Table8Row, usize)> = table.lines.iter().map(|l| (l.row, l.runs)).collect();
+    assert_eq!(rows, [(Table8Row::NoConstant, 1), (Table8Row::All, 2)]);
+    // A row's columns are those of a plain evaluation of its run on the same tasks.
+    let check = fresh_dir("shipped-check");
+    assert_eq!(table.lines[0].mean, evaluated(&runs[2], &check));
+}
