@@ -61,7 +61,7 @@ def test_the_stamp_changes_with_any_stamped_byte(tmp_path):
         (tmp_path / rel).write_bytes((REPO / rel).read_bytes())
     before = source_stamp(tmp_path)
     assert before == source_stamp()
-    env_rs = tmp_path / "env" / "src" / "env.rs"
+    env_rs = tmp_path / "env" / "src" / "env" / "mod.rs"
     env_rs.write_bytes(env_rs.read_bytes() + b" ")
     assert source_stamp(tmp_path) != before
 
