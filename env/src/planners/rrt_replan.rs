@@ -10,6 +10,7 @@ use nalgebra::Isometry3;
 
 use super::planner::{Command, Planner, Replanning};
 use super::rrt_connect::{RrtConfig, RrtConnect};
+use crate::arm_state::quat_array;
 use crate::curriculum::Curriculum;
 use crate::env::DualArmEnv;
 use crate::reward::quat_distance;
@@ -68,10 +69,7 @@ impl RrtReplan {
         ArmSide::BOTH.into_iter().enumerate().any(|(i, side)| {
             let (now, planned) = (env.target_tool(side), &self.planned_for[i]);
             let moved = (now.translation.vector - planned.translation.vector).norm();
-            let q = |r: &Isometry3<f64>| {
-                let r = r.rotation;
-                [r.w, r.i, r.j, r.k]
-            };
+            let q = |r: &Isometry3<f64>| quat_array(&r.rotation);
             moved > self.pos_tolerance_m
                 || quat_distance(&q(&now), &q(planned)) > self.quat_tolerance
         })

@@ -7,6 +7,7 @@ use std::f64::consts::{PI, TAU};
 
 use nalgebra::Vector3;
 
+use super::episode::rotation_angle_rad;
 use super::planner::{Command, Planner};
 use crate::env::DualArmEnv;
 use crate::robot::ArmSide;
@@ -63,10 +64,9 @@ impl WorkspaceLinear {
         let q = env.tool_quat(side);
         let r = target.rotation;
         let q_target = [r.w, r.i, r.j, r.k];
-        let dot: f64 = q.iter().zip(&q_target).map(|(a, b)| a * b).sum();
         // Rotation angle left, and the largest rotation per cycle whose quaternion chord keeps
         // every component of q' − q within one action unit.
-        let angle_left = 2.0 * dot.abs().min(1.0).acos();
+        let angle_left = rotation_angle_rad(&q, &q_target);
         let max_rotation = 4.0 * (c.action_quat_scale / 2.0).asin();
         let cycles_left = (to_target.norm() / c.action_pos_scale_m)
             .ceil()
