@@ -219,6 +219,7 @@ fn planner_step_gives_the_joint_targets_of_the_training_policy_and_environment()
         collision_prone_half_width_m: config.env.collision_prone_half_width_m,
         joint_ranges_rad: None,
         moving_target: config.env.moving_target,
+        pick_place: config.env.pick_place,
         cycle_s: config.env.cycle_s,
     };
     let mut rng = ChaCha8Rng::seed_from_u64(21);

@@ -100,6 +100,9 @@ pub enum Scenario {
     /// path through eq. 25 configurations (`env.moving_target`) and stops
     /// ([`crate::moving_target`]).
     MovingTarget,
+    /// Beyond the paper: the pick-and-place cell of the paper's Fig. 5 (`env.pick_place`), each
+    /// arm given its pick and place poses one after another ([`crate::pick_place`]).
+    PickPlace,
 }
 
 impl Scenario {
@@ -110,6 +113,7 @@ impl Scenario {
             Scenario::FixedOrientation => "fixed-orientation",
             Scenario::CollisionProne => "collision-prone",
             Scenario::MovingTarget => "moving-target",
+            Scenario::PickPlace => "pick-place",
         }
     }
 }
@@ -374,6 +378,54 @@ impl MovingTargetConfig {
     }
 }
 
+/// The `[env.pick_place]` table: the `pick-place` scenario's cell (the paper's Fig. 5), in the
+/// robot's base frame, every pose with the tool pointing down.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PickPlaceConfig {
+    /// The middle pick position b (m); a and c lie `pick_spacing_m` to its right (−y) and left
+    /// (default: [0.32, 0, 0.76]).
+    pub pick_center_m: [f64; 3],
+    /// Spacing of the pick positions a, b, c (default: 0.14 m, calibrated to the paper's two
+    /// conditions: neighbouring picks at once, crossing picks not).
+    pub pick_spacing_m: f64,
+    /// Place area B of the left arm (m); area A of the right arm is its mirror image in y
+    /// (default: [0.32, 0.40, 0.76]).
+    pub place_left_m: [f64; 3],
+    /// Height of the approach, lift and carry poses above the pick and place positions
+    /// (default: 0.10 m).
+    pub approach_height_m: f64,
+    /// Time the tool stays at the pick (suction) and at the place (release) (default: 0.3 s).
+    pub dwell_s: f64,
+    /// The round's time limit (default: 12 s).
+    pub time_limit_s: f64,
+}
+
+impl Default for PickPlaceConfig {
+    fn default() -> Self {
+        Self {
+            pick_center_m: [0.32, 0.0, 0.76],
+            pick_spacing_m: 0.14,
+            place_left_m: [0.32, 0.40, 0.76],
+            approach_height_m: 0.10,
+            dwell_s: 0.3,
+            time_limit_s: 12.0,
+        }
+    }
+}
+
+impl PickPlaceConfig {
+    /// Cycles of one dwell (at least one).
+    pub fn dwell_cycles(&self, cycle_s: f64) -> usize {
+        ((self.dwell_s / cycle_s).round() as usize).max(1)
+    }
+
+    /// The round's time limit in cycles.
+    pub fn round_cycles(&self, cycle_s: f64) -> usize {
+        ((self.time_limit_s / cycle_s).round() as usize).max(1)
+    }
+}
+
 /// The `[env]` table.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -406,6 +458,8 @@ pub struct EnvConfig {
     pub collision_prone_half_width_m: f64,
     /// The `moving-target` scenario's target paths.
     pub moving_target: MovingTargetConfig,
+    /// The `pick-place` scenario's cell.
+    pub pick_place: PickPlaceConfig,
     /// Per-joint [min, max] (degrees) from which eq. 25 draws start and target joints, for
     /// both arms, in place of the joint limits (default: none, the limits). The authors' code
     /// draws from narrower training ranges than its limits, with joint 3 fixed at 0.
@@ -446,6 +500,7 @@ impl Default for EnvConfig {
             max_steps: 1000,
             collision_prone_half_width_m: 0.20,
             moving_target: MovingTargetConfig::default(),
+            pick_place: PickPlaceConfig::default(),
             task_joint_ranges_deg: None,
             scenario: Scenario::Random,
             mode: SimMode::Kinematic,
@@ -558,6 +613,22 @@ impl EnvConfig {
             m.share,
             "must be in [0, 1]",
         )?;
+        let p = &self.pick_place;
+        for (key, v) in [
+            ("pick_place.pick_center_m", &p.pick_center_m),
+            ("pick_place.place_left_m", &p.place_left_m),
+        ] {
+            check(
+                v.iter().all(|x| x.is_finite()),
+                key,
+                format!("{v:?}"),
+                "must be finite",
+            )?;
+        }
+        positive("pick_place.pick_spacing_m", p.pick_spacing_m)?;
+        positive("pick_place.approach_height_m", p.approach_height_m)?;
+        positive("pick_place.dwell_s", p.dwell_s)?;
+        positive("pick_place.time_limit_s", p.time_limit_s)?;
         check(self.num_envs >= 1, "num_envs", self.num_envs, "must be ≥ 1")?;
         if let Some(ranges) = &self.task_joint_ranges_deg {
             check(

@@ -10,6 +10,9 @@ pub enum EnvError {
     /// The task sampler failed.
     #[error(transparent)]
     Task(#[from] TaskError),
+    /// The pick-and-place cell cannot be built for the robot.
+    #[error(transparent)]
+    PickPlace(#[from] crate::pick_place::CellError),
     /// The rapier world could not be built or stepped.
     #[error(transparent)]
     World(#[from] WorldError),

@@ -17,6 +17,7 @@ pub mod kinematics;
 pub mod moving_target;
 pub mod observation;
 mod paden_kahan;
+pub mod pick_place;
 pub mod planners;
 pub mod report;
 pub mod reward;

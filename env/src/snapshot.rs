@@ -129,4 +129,7 @@ pub struct EnvSnapshot {
     /// target, left start, left target], from which its target path is rebuilt.
     #[serde(default)]
     pub moving_task: Option<[[f64; 7]; 4]>,
+    /// A pick-place round's progress.
+    #[serde(default)]
+    pub pick_place: Option<crate::pick_place::PickPlaceRound>,
 }

@@ -11,9 +11,10 @@ use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion};
 use rand::Rng;
 
 use crate::collision::{ArmCapsules, CollisionHits, PairDistances};
-use crate::config::{EnvConfig, MovingTargetConfig, Scenario};
+use crate::config::{EnvConfig, MovingTargetConfig, PickPlaceConfig, Scenario};
 use crate::kinematics::ArmFk;
 use crate::moving_target::TargetPath;
+use crate::pick_place::PickPlaceCell;
 use crate::robot::{ArmModel, DualArmRobot};
 
 /// Draws after which a sampler gives up (a robot whose workspace cannot satisfy the scenario).
@@ -117,6 +118,8 @@ pub struct TaskSampler {
     pub joint_ranges_rad: Option<[[f64; 2]; 7]>,
     /// How `moving-target`'s targets move.
     pub moving_target: MovingTargetConfig,
+    /// The `pick-place` scenario's cell.
+    pub pick_place: PickPlaceConfig,
     /// The control cycle (s), the moving targets' time step.
     pub cycle_s: f64,
 }
@@ -130,6 +133,7 @@ impl TaskSampler {
             collision_prone_half_width_m: env.collision_prone_half_width_m,
             joint_ranges_rad: env.task_joint_ranges_rad(),
             moving_target: env.moving_target,
+            pick_place: env.pick_place,
             cycle_s: env.cycle_s,
         }
     }
@@ -146,7 +150,8 @@ impl TaskSampler {
             None => sample_joints(arm, range, rng),
         };
         match self.scenario {
-            Scenario::Random | Scenario::MovingTarget => Some(q),
+            // (pick-place draws no configurations: its poses are the cell's)
+            Scenario::Random | Scenario::MovingTarget | Scenario::PickPlace => Some(q),
             Scenario::CollisionProne => {
                 let y = arm.fk(&q).tool.translation.vector.y;
                 (y.abs() <= self.collision_prone_half_width_m).then_some(q)
@@ -209,15 +214,22 @@ impl TaskSampler {
 
     /// A task: a collision-free start pair and a collision-free target pair, S = `range`; for
     /// `moving-target`, one whose targets ([`TargetPath`]) stop where they are free of
-    /// self-collision.
+    /// self-collision; for `pick-place`, a pair of picks of the cell ([`PickPlaceCell::sample`]).
     pub fn sample(
         &self,
         robot: &DualArmRobot,
         range: f64,
         rng: &mut impl Rng,
     ) -> Result<Task, TaskError> {
-        if self.scenario != Scenario::MovingTarget {
-            return self.sample_static(robot, range, rng);
+        match self.scenario {
+            Scenario::MovingTarget => {}
+            Scenario::PickPlace => {
+                let cell =
+                    PickPlaceCell::new(robot, &self.pick_place, &self.limits_m, self.cycle_s)
+                        .map_err(|_| self.error())?;
+                return Ok(cell.sample(rng));
+            }
+            _ => return self.sample_static(robot, range, rng),
         }
         for _ in 0..MAX_DRAWS {
             let task = self.sample_static(robot, range, rng)?;

@@ -1135,6 +1135,7 @@ fn task_joint_ranges_bound_the_drawn_joints_and_default_to_the_limits() {
         collision_prone_half_width_m: 0.20,
         joint_ranges_rad: Some(ranges),
         moving_target: config.moving_target,
+        pick_place: config.pick_place,
         cycle_s: config.cycle_s,
     };
     // Eq. 25 at S = 0.9: every drawn joint inside the central 90 % of its range, and the draws
@@ -1206,6 +1207,7 @@ fn sampled_tasks_never_start_or_end_in_collision_and_respect_their_scenario() {
             collision_prone_half_width_m: 0.20,
             joint_ranges_rad: None,
             moving_target: Default::default(),
+            pick_place: Default::default(),
             cycle_s: 0.008,
         };
         let mut rng = ChaCha8Rng::seed_from_u64(77);
@@ -1227,7 +1229,7 @@ fn sampled_tasks_never_start_or_end_in_collision_and_respect_their_scenario() {
                             assert!(tool.translation.vector.y.abs() <= 0.20)
                         }
                         Scenario::FixedOrientation => assert!(tool.rotation.angle_to(&rot) < 1e-9),
-                        Scenario::Random | Scenario::MovingTarget => {}
+                        Scenario::Random | Scenario::MovingTarget | Scenario::PickPlace => {}
                     }
                 }
             }

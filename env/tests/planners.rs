@@ -32,6 +32,7 @@ fn sampler(scenario: Scenario) -> TaskSampler {
         collision_prone_half_width_m: c.collision_prone_half_width_m,
         joint_ranges_rad: None,
         moving_target: c.moving_target,
+        pick_place: c.pick_place,
         cycle_s: c.cycle_s,
     }
 }
@@ -111,7 +112,7 @@ fn tasks_respect_their_scenario() {
                     (target.translation.vector - a.target_tool.translation.vector).norm() < 1e-12
                 );
                 match scenario {
-                    Scenario::Random | Scenario::MovingTarget => {}
+                    Scenario::Random | Scenario::MovingTarget | Scenario::PickPlace => {}
                     Scenario::CollisionProne => {
                         assert!(start.translation.vector.y.abs() <= 0.20);
                         assert!(target.translation.vector.y.abs() <= 0.20);

@@ -21,6 +21,7 @@ use crate::hindsight::{HindsightGoal, ToolPose};
 use crate::kinematics::{ArmFk, PoseGeometry};
 use crate::moving_target::TargetPath;
 use crate::observation::{FULL_OBS_DIM, ObservationSpec};
+use crate::pick_place::{PickPlaceCell, PickPlaceRound};
 use crate::reward::{DenseReward, dense_reward};
 use crate::robot::{ArmSide, DualArmRobot};
 pub use crate::safety::Events;
@@ -56,6 +57,12 @@ pub struct DualArmEnv {
     target_path: Option<TargetPath>,
     /// The task the round started with.
     round_task: Task,
+    /// The `pick-place` scenario's cell.
+    cell: Option<Arc<PickPlaceCell>>,
+    /// The round's progress through the cell.
+    pick_place: Option<PickPlaceRound>,
+    /// Whether pick-place rounds give conflicting picks turns (planners that need the rule).
+    take_turns: bool,
 }
 
 /// One cycle's rewards and termination, per arm.
@@ -78,6 +85,15 @@ impl DualArmEnv {
         let world = match config.mode {
             SimMode::Kinematic => None,
             SimMode::Dynamic => Some(DynamicWorld::new(&robot, &config.dynamics, config.cycle_s)?),
+        };
+        let cell = match config.scenario {
+            Scenario::PickPlace => Some(Arc::new(PickPlaceCell::new(
+                &robot,
+                &config.pick_place,
+                &limits_m,
+                config.cycle_s,
+            )?)),
+            _ => None,
         };
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let task = sampler.sample(&robot, range, &mut rng)?;
@@ -102,6 +118,9 @@ impl DualArmEnv {
             tracking_error_rad: 0.0,
             target_path: None,
             round_task: task,
+            cell,
+            pick_place: None,
+            take_turns: false,
         };
         env.start_round(task);
         Ok(env)
@@ -273,6 +292,7 @@ impl DualArmEnv {
             }
             self.move_targets(0);
         }
+        self.begin_pick_place(&task);
         if let Some(world) = &mut self.world {
             world.set_joints(&task.right.start_joints, &task.left.start_joints);
         }
@@ -351,7 +371,13 @@ impl DualArmEnv {
             arm.reached |= t;
         }
         self.move_targets(self.cycle_in_round);
-        let succeeded = self.arms[0].reached && self.arms[1].reached;
+        // In a pick-place round an arm terminates when its whole cycle is done.
+        if let Some(done) = self.advance_pick_place() {
+            scores.terminated = done;
+        }
+        let succeeded = self.arms[0].reached
+            && self.arms[1].reached
+            && self.pick_place.is_none_or(|r| r.done());
         let timed_out = !succeeded && self.cycle_in_round >= self.round_cycles();
         self.round_over = succeeded || timed_out;
         let collision_indices = self.refresh_observations();

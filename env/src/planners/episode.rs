@@ -105,6 +105,10 @@ pub struct EpisodeRecord {
     /// Replanning's cost (planners that replan while they act).
     #[serde(default)]
     pub replanning: Replanning,
+    /// In a pick-place round: the picks, and how the arms waited (`reached_cycle` is when each
+    /// arm's whole cycle was complete).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pick_place: Option<PickPlaceStats>,
     /// With moving targets: both tools' errors after every cycle the targets moved.
     #[serde(skip)]
     pub tracking: Option<Tracking>,
@@ -121,6 +125,87 @@ pub struct Tracking {
     pub position_m: Vec<f32>,
     /// Orientation error: the angle of the rotation from tool to target (rad).
     pub angle_rad: Vec<f32>,
+}
+
+/// A tool that moves less than this in a cycle (m) while a pose is pending waits (0.03 m/s).
+pub const WAIT_MOVE_M: f64 = 0.25e-3;
+/// ... unless it is this close to its pose (m): the last approach is slow, not a wait.
+pub const WAIT_NEAR_M: f64 = 0.02;
+/// Cycles of waiting that count as one wait (0.1 s).
+pub const MIN_WAIT_CYCLES: u32 = 13;
+/// Cycles both arms wait at once that make a deadlock (1 s).
+pub const DEADLOCK_CYCLES: u32 = 125;
+
+/// How the arms of a pick-place round waited. An arm waits in a cycle where a pose of its
+/// cycle is pending and its tool moves less than [`WAIT_MOVE_M`] at more than [`WAIT_NEAR_M`]
+/// from the pose, or where it holds for its turn (the turn-taking rule).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PickPlaceStats {
+    /// The picks [right, left] (0 = a, 1 = b, 2 = c).
+    pub picks: [usize; 2],
+    /// The picks conflict: the arms cannot be at both at once.
+    pub conflicting: bool,
+    /// When each arm's pick-and-place cycle was complete (s from the round's start).
+    pub done_s: [Option<f64>; 2],
+    /// Time each arm waited (s).
+    pub wait_s: [f64; 2],
+    /// Waits of at least [`MIN_WAIT_CYCLES`] of each arm.
+    pub waits: [u32; 2],
+    /// The longest run of cycles in which both arms waited.
+    pub both_waiting_cycles: u32,
+}
+
+impl PickPlaceStats {
+    /// Both arms waited at once for [`DEADLOCK_CYCLES`] or more.
+    pub fn deadlock(&self) -> bool {
+        self.both_waiting_cycles >= DEADLOCK_CYCLES
+    }
+}
+
+/// [`PickPlaceStats`] as the cycles come.
+#[derive(Default)]
+struct WaitCount {
+    stats: PickPlaceStats,
+    wait_cycles: [u32; 2],
+    run: [u32; 2],
+    both: u32,
+}
+
+impl WaitCount {
+    fn count(&mut self, waiting: [bool; 2]) {
+        for (i, &waiting) in waiting.iter().enumerate() {
+            if waiting {
+                self.wait_cycles[i] += 1;
+                self.run[i] += 1;
+                if self.run[i] == MIN_WAIT_CYCLES {
+                    self.stats.waits[i] += 1;
+                }
+            } else {
+                self.run[i] = 0;
+            }
+        }
+        self.both = if waiting[0] && waiting[1] {
+            self.both + 1
+        } else {
+            0
+        };
+        self.stats.both_waiting_cycles = self.stats.both_waiting_cycles.max(self.both);
+    }
+}
+
+/// Which arms wait in the cycle that moved the tools by `moved_m` (see [`PickPlaceStats`]).
+fn pick_place_waiting(env: &DualArmEnv, moved_m: [f64; 2]) -> [bool; 2] {
+    let Some(round) = env.pick_place_round() else {
+        return [false; 2];
+    };
+    [0, 1].map(|i| {
+        let side = ArmSide::BOTH[i];
+        round.waiting_turn[i]
+            || (!round.stage[i].holds()
+                && !env.reached(side)
+                && moved_m[i] < WAIT_MOVE_M
+                && env.pos_error_m(side) > WAIT_NEAR_M)
+    })
 }
 
 /// The angle of the rotation between two unit quaternions [w, x, y, z] (rad).
@@ -154,7 +239,18 @@ pub fn run_episode(
     curriculum: &Curriculum,
     options: EpisodeOptions,
 ) -> Result<EpisodeRecord, EnvError> {
+    env.set_take_turns(planner.takes_turns());
     env.start_round(*task);
+    let mut waits = env.pick_place_round().map(|r| WaitCount {
+        stats: PickPlaceStats {
+            picks: r.picks,
+            conflicting: env
+                .pick_place_cell()
+                .is_some_and(|c| c.conflicts(r.picks[0], r.picks[1])),
+            ..PickPlaceStats::default()
+        },
+        ..WaitCount::default()
+    });
     let started = Instant::now();
     let planned = planner.plan(env, task);
     let plan_time_s = started.elapsed().as_secs_f64();
@@ -192,6 +288,11 @@ pub fn run_episode(
                 reached_cycle[i] = Some(result.cycle_in_round);
             }
         }
+        if let Some(w) = &mut waits {
+            let moved = [0, 1]
+                .map(|i| (env.arm_fk(ArmSide::BOTH[i]).tool.translation.vector - before[i]).norm());
+            w.count(pick_place_waiting(env, moved));
+        }
         let mut cycle_events = result.right.events;
         cycle_events.merge(&result.left.events);
         event_cycles.count(&cycle_events);
@@ -228,6 +329,14 @@ pub fn run_episode(
                 plan_time_s,
                 command_time_per_cycle_s: command_time_s / cycles as f64,
                 replanning: planner.replanning(),
+                pick_place: waits.map(|w| {
+                    let dt = env.config().cycle_s;
+                    PickPlaceStats {
+                        done_s: reached_cycle.map(|c| c.map(|c| c as f64 * dt)),
+                        wait_s: w.wait_cycles.map(|c| f64::from(c) * dt),
+                        ..w.stats
+                    }
+                }),
                 tracking,
                 trajectory,
             });

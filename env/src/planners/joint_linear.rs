@@ -22,6 +22,10 @@ impl Planner for JointLinear {
         "joint-linear"
     }
 
+    fn takes_turns(&self) -> bool {
+        true
+    }
+
     fn plan(&mut self, _env: &DualArmEnv, _task: &Task) -> bool {
         true
     }

@@ -11,8 +11,8 @@ mod task_list;
 mod workspace_linear;
 
 pub use episode::{
-    ArmEvents, EpisodeOptions, EpisodeRecord, EventCycles, Tracking, rotation_angle_rad,
-    run_episode,
+    ArmEvents, DEADLOCK_CYCLES, EpisodeOptions, EpisodeRecord, EventCycles, PickPlaceStats,
+    Tracking, rotation_angle_rad, run_episode,
 };
 pub use joint_linear::{JointLinear, SPEED_MARGIN};
 pub use planner::{Command, Planner, Replanning, sync_step};

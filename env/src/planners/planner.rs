@@ -33,6 +33,13 @@ pub trait Planner {
     fn replanning(&self) -> Replanning {
         Replanning::default()
     }
+
+    /// Whether the planner needs the pick-place cell's turn-taking rule
+    /// ([`DualArmEnv::set_take_turns`]): planners without avoidance of their own, and those
+    /// whose plans need a collision-free goal (default: no rule).
+    fn takes_turns(&self) -> bool {
+        false
+    }
 }
 
 /// A replanning planner's cost in one task: its planning time is charged against the 8 ms cycle,

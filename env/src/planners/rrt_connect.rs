@@ -310,6 +310,10 @@ impl Planner for RrtConnect {
         "rrt-connect"
     }
 
+    fn takes_turns(&self) -> bool {
+        true
+    }
+
     fn plan(&mut self, env: &DualArmEnv, task: &Task) -> bool {
         let mut rng = ChaCha8Rng::seed_from_u64(hash_task(self.config.seed, task));
         let start = join(&task.right.start_joints, &task.left.start_joints);

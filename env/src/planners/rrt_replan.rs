@@ -85,6 +85,10 @@ impl Planner for RrtReplan {
         "rrt-connect"
     }
 
+    fn takes_turns(&self) -> bool {
+        true
+    }
+
     fn plan(&mut self, env: &DualArmEnv, _task: &Task) -> bool {
         self.stats = Replanning::default();
         self.waiting = 0;

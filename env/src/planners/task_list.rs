@@ -17,6 +17,7 @@ pub fn scenario_seed(seed: u64, scenario: Scenario) -> u64 {
         Scenario::FixedOrientation => 1,
         Scenario::CollisionProne => 2,
         Scenario::MovingTarget => 3,
+        Scenario::PickPlace => 4,
     };
     // Offset from the training environments' indices (0, 1, 2, ...) of the same seed.
     env_seed(seed, 1_000_000 + k)

@@ -98,6 +98,10 @@ impl Planner for WorkspaceLinear {
         }
     }
 
+    fn takes_turns(&self) -> bool {
+        true
+    }
+
     fn plan(&mut self, _env: &DualArmEnv, _task: &Task) -> bool {
         true
     }
