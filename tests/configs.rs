@@ -264,6 +264,19 @@ fn broken_configs_fail_naming_the_file_and_the_key() {
             "env.scenario",
         ),
         (
+            "pick-place-training.toml",
+            smoke.replace(
+                "max_steps = 60",
+                "max_steps = 60\nscenario = \"pick-place\"",
+            ),
+            "env.scenario = \"pick-place\"",
+        ),
+        (
+            "bad-pick-spacing.toml",
+            format!("{smoke}\n[env.pick_place]\npick_spacing_m = 0\n"),
+            "pick_place.pick_spacing_m",
+        ),
+        (
             "bad-moving-target-speed.toml",
             format!("{smoke}\n[env.moving_target]\nspeed_m_s = -0.1\n"),
             "moving_target.speed_m_s",

@@ -33,6 +33,7 @@ fn record(
         plan_time_s: 0.002,
         command_time_per_cycle_s: 0.0001,
         replanning: Default::default(),
+        pick_place: None,
         tracking: None,
         trajectory: None,
     }

@@ -12,6 +12,8 @@ use dual_arm_sac::evaluate::{EvalOptions, PlannerKind, evaluate, markdown_tables
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum PlannerArg {
     Sac,
+    /// The learned planner with the pick-place cell's turn-taking rule.
+    SacTurns,
     JointLinear,
     WorkspaceLinear,
     WorkspaceLinearHeld,
@@ -25,6 +27,8 @@ enum ScenarioArg {
     CollisionProne,
     /// Beyond the paper: targets that move while the planner acts (not part of `all`).
     MovingTarget,
+    /// Beyond the paper: the paper's pick-and-place cell (Fig. 5) in simulation (not part of `all`).
+    PickPlace,
     /// Tables 5–7.
     All,
 }
@@ -93,6 +97,7 @@ fn run() -> Result<()> {
     for p in &args.planner {
         let kind = match p {
             PlannerArg::Sac => PlannerKind::Sac,
+            PlannerArg::SacTurns => PlannerKind::SacTurns,
             PlannerArg::JointLinear => PlannerKind::JointLinear,
             PlannerArg::WorkspaceLinear => PlannerKind::WorkspaceLinear,
             PlannerArg::WorkspaceLinearHeld => PlannerKind::WorkspaceLinearHeld,
@@ -109,6 +114,7 @@ fn run() -> Result<()> {
             ScenarioArg::FixedOrientation => &[Scenario::FixedOrientation],
             ScenarioArg::CollisionProne => &[Scenario::CollisionProne],
             ScenarioArg::MovingTarget => &[Scenario::MovingTarget],
+            ScenarioArg::PickPlace => &[Scenario::PickPlace],
             ScenarioArg::All => &[
                 Scenario::Random,
                 Scenario::FixedOrientation,
@@ -121,8 +127,8 @@ fn run() -> Result<()> {
             }
         }
     }
-    if planners.contains(&PlannerKind::Sac) && args.checkpoint.is_none() {
-        anyhow::bail!("--planner sac needs --checkpoint RUN_DIR");
+    if planners.iter().any(|p| p.is_learned()) && args.checkpoint.is_none() {
+        anyhow::bail!("--planner sac and sac-turns need --checkpoint RUN_DIR");
     }
     let options = EvalOptions {
         planners,

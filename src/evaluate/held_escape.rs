@@ -60,4 +60,8 @@ impl Planner for HeldEscape {
     fn replanning(&self) -> Replanning {
         self.inner.replanning()
     }
+
+    fn takes_turns(&self) -> bool {
+        self.inner.takes_turns()
+    }
 }

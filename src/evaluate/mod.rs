@@ -16,7 +16,7 @@ mod table8;
 pub use error::EvalError;
 pub use held_escape::HeldEscape;
 pub use options::{EvalOptions, PlannerKind};
-pub use plots::{write_rate_chart, write_trajectory_picture};
+pub use plots::{write_paths_picture, write_rate_chart, write_trajectory_picture};
 pub use report::{markdown_tables, write_results};
 pub use results::{EvalResults, ScenarioResults};
 pub use runner::{TaskListSpec, evaluate, evaluate_scenario};

@@ -11,6 +11,9 @@ use serde::{Deserialize, Serialize};
 pub enum PlannerKind {
     /// The learned planner (a checkpoint's two policies, mean actions).
     Sac,
+    /// The same with the pick-place cell's turn-taking rule (beyond the paper; other
+    /// scenarios: as `sac`).
+    SacTurns,
     /// Joint-space interpolation, speed-limited.
     JointLinear,
     /// Straight line + slerp in the workspace, arm angle interpolated, IK each cycle.
@@ -23,18 +26,25 @@ pub enum PlannerKind {
 
 impl PlannerKind {
     /// Every planner, in table order.
-    pub const ALL: [PlannerKind; 5] = [
+    pub const ALL: [PlannerKind; 6] = [
         PlannerKind::JointLinear,
         PlannerKind::WorkspaceLinear,
         PlannerKind::RrtConnect,
         PlannerKind::WorkspaceLinearHeld,
         PlannerKind::Sac,
+        PlannerKind::SacTurns,
     ];
+
+    /// Whether the planner is a checkpoint's policies.
+    pub fn is_learned(self) -> bool {
+        matches!(self, PlannerKind::Sac | PlannerKind::SacTurns)
+    }
 
     /// The name on the command line and in the tables.
     pub fn name(self) -> &'static str {
         match self {
             PlannerKind::Sac => "sac",
+            PlannerKind::SacTurns => "sac-turns",
             PlannerKind::JointLinear => "joint-linear",
             PlannerKind::WorkspaceLinear => "workspace-linear",
             PlannerKind::WorkspaceLinearHeld => "workspace-linear-held",
@@ -46,6 +56,7 @@ impl PlannerKind {
     pub fn table_name(self) -> &'static str {
         match self {
             PlannerKind::Sac => "Proposed (SAC), sac",
+            PlannerKind::SacTurns => "Proposed (SAC) taking turns, sac-turns",
             PlannerKind::JointLinear => "Trajectory planning in joint space, joint-linear",
             PlannerKind::WorkspaceLinear => "Trajectory planning in workspace, workspace-linear",
             PlannerKind::WorkspaceLinearHeld => {

@@ -132,35 +132,52 @@ pub fn write_trajectory_picture(
     let Some(traj) = record.trajectory.as_ref() else {
         return Ok(());
     };
+    let e = &record.events;
+    let kinds: Vec<&str> = [
+        (e.self_collision, "self-collision"),
+        (e.joint_limit, "joint limit"),
+        (e.reach, "reach"),
+        (e.singularity, "singularity"),
+    ]
+    .into_iter()
+    .filter_map(|(on, name)| on.then_some(name))
+    .collect();
+    let title = format!(
+        "task {}: {} after {} cycles; events: {}",
+        record.task_index,
+        if record.success {
+            "reached"
+        } else {
+            "not reached"
+        },
+        record.cycles,
+        if kinds.is_empty() {
+            "none".to_string()
+        } else {
+            kinds.join(", ")
+        }
+    );
+
+    let marks =
+        [task.right.target_tool, task.left.target_tool].map(|t| t.translation.vector.into());
+    write_paths_picture(path, robot, &title, traj, &marks, target_paths)
+}
+
+/// Both arms' link segments at evenly spaced cycles of `traj` (joints [right, left] per cycle,
+/// fading in with time), the tool paths, crosses at `marks` [right, left] and, drawn wide and
+/// pale, `target_paths`, top view (x–y) and side view (x–z), titled `title`.
+pub fn write_paths_picture(
+    path: &Path,
+    robot: &DualArmRobot,
+    title: &str,
+    traj: &[[[f64; 7]; 2]],
+    marks: &[[f64; 3]; 2],
+    target_paths: Option<&[Vec<[f64; 3]>; 2]>,
+) -> Result<(), PlotError> {
     draw_png(path, |tmp| {
         let root = BitMapBackend::new(tmp, (1200, 640)).into_drawing_area();
         root.fill(&WHITE)?;
-        let e = &record.events;
-        let kinds: Vec<&str> = [
-            (e.self_collision, "self-collision"),
-            (e.joint_limit, "joint limit"),
-            (e.reach, "reach"),
-            (e.singularity, "singularity"),
-        ]
-        .into_iter()
-        .filter_map(|(on, name)| on.then_some(name))
-        .collect();
-        let title = format!(
-            "task {}: {} after {} cycles; events: {}",
-            record.task_index,
-            if record.success {
-                "reached"
-            } else {
-                "not reached"
-            },
-            record.cycles,
-            if kinds.is_empty() {
-                "none".to_string()
-            } else {
-                kinds.join(", ")
-            }
-        );
-        let root = root.titled(&title, ("sans-serif", 18))?;
+        let root = root.titled(title, ("sans-serif", 18))?;
         let views = root.split_evenly((1, 2));
         let body = robot.body;
         for (view, (name, axes)) in views
@@ -192,6 +209,24 @@ pub fn write_trajectory_picture(
                 ],
                 BLACK.mix(0.3).stroke_width(12),
             )))?;
+            // Pale dots every 2 mm under the arms: the bitmap backend drops wide strokes on
+            // some segments (vertical ones), dots show on all.
+            for (i, paths) in target_paths.iter().flat_map(|p| p.iter()).enumerate() {
+                let pale = if i == 0 {
+                    RGBColor(255, 190, 190)
+                } else {
+                    RGBColor(190, 190, 255)
+                };
+                let dots = paths.windows(2).flat_map(|w| {
+                    let (a, b) = (pt(&w[0]), pt(&w[1]));
+                    let n = ((b.0 - a.0).hypot(b.1 - a.1) / 0.002).ceil().max(1.0) as usize;
+                    (0..=n).map(move |k| {
+                        let t = k as f64 / n as f64;
+                        (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1))
+                    })
+                });
+                chart.draw_series(dots.map(|p| Circle::new(p, 3, pale.filled())))?;
+            }
             let frames = 12.min(traj.len());
             for f in 0..frames {
                 let k = if frames > 1 {
@@ -208,13 +243,6 @@ pub fn write_trajectory_picture(
                     )))?;
                 }
             }
-            for (i, paths) in target_paths.iter().flat_map(|p| p.iter()).enumerate() {
-                let color = if i == 0 { RED } else { BLUE };
-                chart.draw_series(std::iter::once(PathElement::new(
-                    paths.iter().map(pt).collect::<Vec<_>>(),
-                    color.mix(0.25).stroke_width(5),
-                )))?;
-            }
             for (right, color) in [(true, RED), (false, BLUE)] {
                 let tool_path: Vec<_> = traj
                     .iter()
@@ -224,14 +252,9 @@ pub fn write_trajectory_picture(
                     tool_path,
                     color.stroke_width(1),
                 )))?;
-                let target = if right {
-                    task.right.target_tool
-                } else {
-                    task.left.target_tool
-                };
-                let t = target.translation.vector;
+                let mark = &marks[usize::from(!right)];
                 chart.draw_series(std::iter::once(Cross::new(
-                    pt(&[t.x, t.y, t.z]),
+                    pt(mark),
                     6,
                     color.stroke_width(2),
                 )))?;

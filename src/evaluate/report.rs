@@ -20,7 +20,46 @@ fn table_number(s: Scenario) -> &'static str {
         Scenario::FixedOrientation => "Table 6 — random positions, fixed orientation",
         Scenario::CollisionProne => "Table 7 — collision-prone zone (|y| ≤ 0.20 m)",
         Scenario::MovingTarget => "Beyond the paper — moving targets",
+        Scenario::PickPlace => "Beyond the paper — the pick-and-place cell (Fig. 5)",
     }
+}
+
+/// The pick-place table: cycles completed, their times, waits, deadlocks.
+fn pick_place_table(md: &mut String, s: &ScenarioResults, env: &EnvConfig) {
+    let p = &env.pick_place;
+    let _ = writeln!(
+        md,
+        "Picks a, b, c {} m apart around {:?} m, places at y = ±{} m, tool down; approach and lift {} m above, {} s suction and release; {} s per round. Baselines take turns where the picks conflict (the left arm waits above its place area until the right has lifted); the learned planner gets no rule.\n",
+        p.pick_spacing_m,
+        p.pick_center_m,
+        p.place_left_m[1],
+        p.approach_height_m,
+        p.dwell_s,
+        p.time_limit_s
+    );
+    md.push_str("| Pick and place | Cycles completed | Conflicting picks: completed | Cycle time mean (s) | p95 (s) | Rounds free of self-collision | Deadlocks | Waits / round | Waited / round (s) | Replans / round | Deadline misses / round |\n");
+    md.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for ((kind, _), m) in s.records.iter().zip(&s.summaries) {
+        let Some(pp) = &m.pick_place else { continue };
+        let r = &m.replanning_per_task;
+        let _ = writeln!(
+            md,
+            "| {} | {:.1}% | {:.1}% ({} rounds) | {:.2} | {:.2} | {:.1}% | {} | {:.2} | {:.2} | {:.1} | {:.2} |",
+            row_name(*kind, s.scenario),
+            pp.cycles_completed_pct,
+            pp.conflicting_completed_pct,
+            pp.conflicting_rounds,
+            pp.cycle_time_mean_s,
+            pp.cycle_time_p95_s,
+            pp.collision_free_pct,
+            pp.deadlocks,
+            pp.waits_per_round,
+            pp.wait_s_per_round,
+            r.replans,
+            r.deadline_misses,
+        );
+    }
+    md.push('\n');
 }
 
 /// The moving-target table: tracking while the targets move, replanning's cost.
@@ -55,7 +94,9 @@ fn moving_target_table(md: &mut String, s: &ScenarioResults, env: &EnvConfig) {
 /// A planner's row label; RRT-Connect replans toward moving targets.
 fn row_name(kind: PlannerKind, scenario: Scenario) -> &'static str {
     match (kind, scenario) {
-        (PlannerKind::RrtConnect, Scenario::MovingTarget) => "RRT-Connect (replanned), rrt-connect",
+        (PlannerKind::RrtConnect, Scenario::MovingTarget | Scenario::PickPlace) => {
+            "RRT-Connect (replanned), rrt-connect"
+        }
         _ => kind.table_name(),
     }
 }
@@ -79,6 +120,7 @@ pub fn markdown_tables(results: &EvalResults, options: &EvalOptions) -> String {
             match s.scenario {
                 Scenario::MovingTarget =>
                     results.env.moving_target.round_cycles(results.env.cycle_s),
+                Scenario::PickPlace => results.env.pick_place.round_cycles(results.env.cycle_s),
                 _ => results.env.max_steps,
             },
             if options.held_escape > 0.0 {
@@ -129,8 +171,10 @@ pub fn markdown_tables(results: &EvalResults, options: &EvalOptions) -> String {
             );
         }
         md.push('\n');
-        if s.scenario == Scenario::MovingTarget {
-            moving_target_table(&mut md, s, &results.env);
+        match s.scenario {
+            Scenario::MovingTarget => moving_target_table(&mut md, s, &results.env),
+            Scenario::PickPlace => pick_place_table(&mut md, s, &results.env),
+            _ => {}
         }
     }
     md.push_str("Rates: share of tasks with at least one event of the kind. Time to target and tool path (per arm) over the successful tasks. Success: both tools within 0.01 m and quaternion distance 0.2 before the timeout; events never stop a task.\n");
@@ -182,6 +226,9 @@ fn pictured_task(
     scenario: Scenario,
     task: &Task,
 ) -> (Task, Option<[Vec<[f64; 3]>; 2]>) {
+    if scenario == Scenario::PickPlace {
+        return pick_place_picture(robot, env, task);
+    }
     let sampler = TaskSampler::new(env, scenario);
     let Some(path) = (scenario == Scenario::MovingTarget)
         .then(|| TargetPath::of_task(robot, &sampler, task))
@@ -199,6 +246,44 @@ fn pictured_task(
     (task.right.target_tool, task.right.target_joints) = (r.tool, r.joints);
     (task.left.target_tool, task.left.target_joints) = (l.tool, l.joints);
     (task, Some([trace(0), trace(1)]))
+}
+
+/// A pick-place round as its picture marks it: the crosses at the picks, each arm's poses in
+/// their order as its path.
+fn pick_place_picture(
+    robot: &DualArmRobot,
+    env: &EnvConfig,
+    task: &Task,
+) -> (Task, Option<[Vec<[f64; 3]>; 2]>) {
+    use dual_arm_env::pick_place::{PickPlaceCell, Stage};
+    use dual_arm_env::robot::ArmSide;
+    let limits = env.collision_limits.as_array();
+    let Ok(cell) = PickPlaceCell::new(robot, &env.pick_place, &limits, env.cycle_s) else {
+        return (*task, None);
+    };
+    let Some(picks) = cell.picks_of(task) else {
+        return (*task, None);
+    };
+    let poses = |side: ArmSide, i: usize| -> Vec<[f64; 3]> {
+        cell.path(side, picks[i])
+            .iter()
+            .map(|p| p.tool.translation.vector.into())
+            .collect()
+    };
+    let mut marked = *task;
+    for (arm, side, i) in [
+        (&mut marked.right, ArmSide::Right, 0),
+        (&mut marked.left, ArmSide::Left, 1),
+    ] {
+        let pick = cell
+            .pose(side, picks[i], Stage::Descend)
+            .expect("a pose stage");
+        (arm.target_tool, arm.target_joints) = (pick.tool, pick.joints);
+    }
+    (
+        marked,
+        Some([poses(ArmSide::Right, 0), poses(ArmSide::Left, 1)]),
+    )
 }
 
 /// Prints nothing; writes results.md, results.json, rates.png and the trajectory pictures.

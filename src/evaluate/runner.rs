@@ -64,7 +64,7 @@ pub fn evaluate_scenario(
     // targets need the scenario to move them).
     let env_cfg = EnvConfig {
         scenario: match scenario {
-            Scenario::MovingTarget => Scenario::MovingTarget,
+            Scenario::MovingTarget | Scenario::PickPlace => scenario,
             _ => Scenario::Random,
         },
         ..env.clone()
@@ -88,11 +88,19 @@ pub fn evaluate_scenario(
                             ..RrtConfig::default()
                         };
                         match scenario {
-                            Scenario::MovingTarget => Box::new(RrtReplan::new(config, &curriculum)),
+                            // Targets that change while the arms act: replanned.
+                            Scenario::MovingTarget | Scenario::PickPlace => {
+                                Box::new(RrtReplan::new(config, &curriculum))
+                            }
                             _ => Box::new(RrtConnect::new(config)),
                         }
                     }
                     PlannerKind::Sac => Box::new(sac.ok_or(EvalError::MissingCheckpoint)?.clone()),
+                    PlannerKind::SacTurns => Box::new(
+                        sac.ok_or(EvalError::MissingCheckpoint)?
+                            .clone()
+                            .taking_turns(),
+                    ),
                 };
                 if held_escape > 0.0 {
                     planner = Box::new(HeldEscape::new(planner, held_escape, env_seed(seed, i)));
@@ -154,7 +162,7 @@ pub fn evaluate(options: &EvalOptions) -> Result<EvalResults, EvalError> {
         env.max_steps = max_steps;
     }
     let robot = Arc::new(DualArmRobot::load(&config.robot.role_map)?);
-    let sac = if options.planners.contains(&PlannerKind::Sac) {
+    let sac = if options.planners.iter().any(|p| p.is_learned()) {
         let dir = ckpt.as_deref().ok_or(EvalError::MissingCheckpoint)?;
         let planner = SacPlanner::load(dir, &config)?;
         let obs_dim = dual_arm_env::observation::ObservationSpec::new(env.observation).dim();

@@ -37,6 +37,7 @@ pub fn resolve_checkpoint(dir: &Path) -> Result<PathBuf, EvalError> {
 pub struct SacPlanner {
     policies: [PolicyInference; 2],
     action: [f32; 8],
+    takes_turns: bool,
 }
 
 impl SacPlanner {
@@ -62,7 +63,16 @@ impl SacPlanner {
         Ok(Self {
             policies,
             action: [0.0; 8],
+            takes_turns: false,
         })
+    }
+
+    /// The planner with the pick-place cell's turn-taking rule (`sac-turns`).
+    pub fn taking_turns(self) -> Self {
+        Self {
+            takes_turns: true,
+            ..self
+        }
     }
 
     /// Observation size the policies take.
@@ -73,7 +83,11 @@ impl SacPlanner {
 
 impl Planner for SacPlanner {
     fn name(&self) -> &str {
-        "sac"
+        if self.takes_turns { "sac-turns" } else { "sac" }
+    }
+
+    fn takes_turns(&self) -> bool {
+        self.takes_turns
     }
 
     fn plan(&mut self, _env: &DualArmEnv, _task: &Task) -> bool {

@@ -1,7 +1,7 @@
 //! `PlannerSummary`: the rates and means of Tables 5–7 from a list of episode records.
 
 use dual_arm_env::env::Events;
-use dual_arm_env::planners::{EpisodeRecord, Tracking};
+use dual_arm_env::planners::{EpisodeRecord, PickPlaceStats, Tracking};
 use serde::{Deserialize, Serialize};
 
 /// One planner on one scenario's task list.
@@ -45,6 +45,79 @@ pub struct PlannerSummary {
     /// Replans, deadline misses and cycles waited for plans, per task (replanning planners).
     #[serde(default)]
     pub replanning_per_task: ReplanningShares,
+    /// In the pick-place cell: cycles completed, their times, waits and deadlocks.
+    #[serde(default)]
+    pub pick_place: Option<PickPlaceSummary>,
+}
+
+/// A planner in the pick-place cell, over its rounds (two arm cycles per round).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PickPlaceSummary {
+    /// Arms' pick-and-place cycles complete within the time limit (%).
+    pub cycles_completed_pct: f64,
+    /// Rounds whose picks conflict.
+    pub conflicting_rounds: usize,
+    /// Of their cycles, those complete (%).
+    pub conflicting_completed_pct: f64,
+    /// Time of a complete cycle from the round's start: mean and p95 (s).
+    pub cycle_time_mean_s: f64,
+    /// See `cycle_time_mean_s`.
+    pub cycle_time_p95_s: f64,
+    /// Rounds without any self-collision event (%).
+    pub collision_free_pct: f64,
+    /// Rounds in which both arms waited at once for 1 s or more.
+    pub deadlocks: usize,
+    /// Waits (≥ 0.1 s) per round, both arms.
+    pub waits_per_round: f64,
+    /// Time waited per round, both arms (s).
+    pub wait_s_per_round: f64,
+}
+
+impl PickPlaceSummary {
+    /// Over the records of pick-place rounds (`None` if none is one).
+    fn of(records: &[EpisodeRecord]) -> Option<Self> {
+        let rounds: Vec<(&EpisodeRecord, &PickPlaceStats)> = records
+            .iter()
+            .filter_map(|r| Some((r, r.pick_place.as_ref()?)))
+            .collect();
+        if rounds.is_empty() {
+            return None;
+        }
+        let n = rounds.len();
+        let done = |p: &PickPlaceStats| p.done_s.iter().filter(|d| d.is_some()).count();
+        let conflicting: Vec<_> = rounds.iter().filter(|(_, p)| p.conflicting).collect();
+        let times: Vec<f32> = rounds
+            .iter()
+            .flat_map(|(_, p)| p.done_s.iter().flatten().map(|&t| t as f32))
+            .collect();
+        let (cycle_time_mean_s, cycle_time_p95_s) = mean_and_p95(&times).unwrap_or((0.0, 0.0));
+        Some(Self {
+            cycles_completed_pct: pct(rounds.iter().map(|(_, p)| done(p)).sum(), 2 * n),
+            conflicting_rounds: conflicting.len(),
+            conflicting_completed_pct: pct(
+                conflicting.iter().map(|(_, p)| done(p)).sum(),
+                2 * conflicting.len(),
+            ),
+            cycle_time_mean_s,
+            cycle_time_p95_s,
+            collision_free_pct: pct(
+                rounds
+                    .iter()
+                    .filter(|(r, _)| !r.events.self_collision)
+                    .count(),
+                n,
+            ),
+            deadlocks: rounds.iter().filter(|(_, p)| p.deadlock()).count(),
+            waits_per_round: mean(
+                rounds
+                    .iter()
+                    .map(|(_, p)| f64::from(p.waits[0] + p.waits[1])),
+            )
+            .unwrap_or(0.0),
+            wait_s_per_round: mean(rounds.iter().map(|(_, p)| p.wait_s[0] + p.wait_s[1]))
+                .unwrap_or(0.0),
+        })
+    }
 }
 
 /// Tracking errors while the targets move: mean and 95th percentile (nearest rank).
@@ -186,6 +259,7 @@ impl PlannerSummary {
             mean_cycle_time_ms: mean(records.iter().map(|r| 1e3 * r.command_time_per_cycle_s))
                 .unwrap_or(0.0),
             tracking: TrackingSummary::of(records),
+            pick_place: PickPlaceSummary::of(records),
             replanning_per_task: ReplanningShares {
                 replans: mean(records.iter().map(|r| f64::from(r.replanning.replans)))
                     .unwrap_or(0.0),

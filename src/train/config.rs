@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use dual_arm_env::RobotConfig;
-use dual_arm_env::config::EnvConfig;
+use dual_arm_env::config::{EnvConfig, Scenario};
 use dual_arm_env::config_file::{self, ConfigFileError};
 use dual_arm_env::observation::ObservationSpec;
 use serde::{Deserialize, Serialize};
@@ -132,12 +132,14 @@ impl TrainConfig {
                 self.sac.n_buffers, self.env.num_envs
             ));
         }
-        if self.env.scenario == dual_arm_env::config::Scenario::MovingTarget {
-            // A checkpoint's snapshot does not hold the round's target path.
-            return Err(
-                "env.scenario = \"moving-target\": an evaluation scenario (evaluate --scenario moving-target); training on it is not supported"
-                    .to_string(),
-            );
+        let scenario = self.env.scenario;
+        if matches!(scenario, Scenario::MovingTarget | Scenario::PickPlace) {
+            // Evaluation scenarios: their rounds are not the paper's training distribution
+            // (moving targets train through `env.moving_target.share` instead).
+            return Err(format!(
+                "env.scenario = \"{0}\": an evaluation scenario (evaluate --scenario {0}); training on it is not supported",
+                scenario.name()
+            ));
         }
         if self.sac.action_dim != 8 {
             return Err(format!(
