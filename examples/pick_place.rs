@@ -13,8 +13,8 @@
 //! "robot" (`DualArmEnv::step_joints`). `--take-turns`: the cell's rule for conflicting picks
 //! (the left arm waits above its place area until the right has lifted); without it, as in the
 //! paper, the learned planner's own avoidance has to make one arm wait. Prints each round (picks,
-//! each arm's cycle time, self-collision cycles), the latency of `planner.step` and deadline
-//! misses; writes `round_<k>.png` (both arms, tool paths, the cell's poses) to `--out`.
+//! each arm's cycle time, cycles held for self-collision), the latency of `planner.step` and
+//! deadline misses; writes `round_<k>.png` (both arms, tool paths, the cell's poses) to `--out`.
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -129,8 +129,18 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             latencies_us.push(t0.elapsed().as_secs_f64() * 1e6);
             let commanded = [out.right.joint_targets_rad, out.left.joint_targets_rad];
             let r = cell_sim.step_joints(&commanded, &tolerances)?;
-            collisions +=
-                usize::from(r.right.events.self_collision || r.left.events.self_collision);
+            // A move that would collide is held by the planner's safety layer before it is
+            // commanded; the robot's own check is the backstop.
+            collisions += usize::from(
+                [
+                    &out.right.events,
+                    &out.left.events,
+                    &r.right.events,
+                    &r.left.events,
+                ]
+                .iter()
+                .any(|e| e.self_collision),
+            );
             trajectory.push([
                 *cell_sim.joints(ArmSide::Right),
                 *cell_sim.joints(ArmSide::Left),
@@ -160,7 +170,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         let time = |d: Option<f64>| d.map_or("not done".to_string(), |t| format!("{t:.2} s"));
         let picks = format!("right {}, left {}", PICK_NAMES[right], PICK_NAMES[left]);
         let line = format!(
-            "round {k}: {picks}{}: right {}, left {}; {collisions} cycles in self-collision",
+            "round {k}: {picks}{}: right {}, left {}; {collisions} cycles held for self-collision",
             if cell.conflicts(right, left) {
                 " (conflicting)"
             } else {
