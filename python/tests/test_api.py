@@ -116,6 +116,28 @@ def test_render_shows_both_arms_and_the_targets():
     assert not np.array_equal(env.render(), img)
 
 
+def test_pick_place_rounds_start_above_the_place_areas_and_run_to_their_time_limit():
+    # scenario="pick-place" (env.pick_place): each tool starts 0.1 m above its place area at
+    # y = ±0.40, its first pose 0.1 m above a pick at y = -0.14, 0 or 0.14, the same height.
+    env = dual_arm_env.parallel_env(DEFAULT, seed=5, scenario="pick-place")
+    distances = {"right": {0.26, 0.40, 0.54}, "left": {0.54, 0.40, 0.26}}
+    firsts = set()
+    for _ in range(3):
+        _, infos = env.reset()
+        errors = {a: infos[a]["pos_error_m"] for a in env.agents}
+        assert all(min(abs(errors[a] - d) for d in distances[a]) < 1e-9 for a in errors), errors
+        firsts.add((round(errors["right"], 2), round(errors["left"], 2)))
+        # Different picks for the two arms: never the same distance pair (0.40, 0.40).
+        assert (0.40, 0.40) not in firsts
+        still = {a: np.zeros(8, dtype=np.float32) for a in env.agents}
+        cycles = 0
+        while env.agents:
+            _, _, terminations, truncations, _ = env.step(still)
+            cycles += 1
+            assert not any(terminations.values())
+        assert cycles == 1500 and all(truncations.values())
+
+
 def test_moving_targets_start_on_the_tools_move_away_from_a_still_arm_and_end_the_round_on_time():
     # scenario="moving-target" (env.moving_target: 0.15 m/s for 3 s, then 2 s to settle).
     env = dual_arm_env.parallel_env(DEFAULT, seed=4, scenario="moving-target")
