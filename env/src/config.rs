@@ -386,8 +386,9 @@ pub struct PickPlaceConfig {
     /// The middle pick position b (m); a and c lie `pick_spacing_m` to its right (−y) and left
     /// (default: [0.32, 0, 0.76]).
     pub pick_center_m: [f64; 3],
-    /// Spacing of the pick positions a, b, c (default: 0.14 m, calibrated to the paper's two
-    /// conditions: neighbouring picks at once, crossing picks not).
+    /// Spacing of the pick positions a, b, c (default: 0.15 m). The paper's two conditions
+    /// (neighbouring picks at once, crossing picks not) hold from 0.14 m; at 0.14 m the
+    /// side-by-side witnesses pass so close that joint-linear deadlocks in dynamic mode.
     pub pick_spacing_m: f64,
     /// Place area B of the left arm (m); area A of the right arm is its mirror image in y
     /// (default: [0.32, 0.40, 0.76]).
@@ -405,7 +406,7 @@ impl Default for PickPlaceConfig {
     fn default() -> Self {
         Self {
             pick_center_m: [0.32, 0.0, 0.76],
-            pick_spacing_m: 0.14,
+            pick_spacing_m: 0.15,
             place_left_m: [0.32, 0.40, 0.76],
             approach_height_m: 0.10,
             dwell_s: 0.3,

@@ -118,9 +118,9 @@ def test_render_shows_both_arms_and_the_targets():
 
 def test_pick_place_rounds_start_above_the_place_areas_and_run_to_their_time_limit():
     # scenario="pick-place" (env.pick_place): each tool starts 0.1 m above its place area at
-    # y = ±0.40, its first pose 0.1 m above a pick at y = -0.14, 0 or 0.14, the same height.
+    # y = ±0.40, its first pose 0.1 m above a pick at y = -0.15, 0 or 0.15, the same height.
     env = dual_arm_env.parallel_env(DEFAULT, seed=5, scenario="pick-place")
-    distances = {"right": {0.26, 0.40, 0.54}, "left": {0.54, 0.40, 0.26}}
+    distances = {"right": {0.25, 0.40, 0.55}, "left": {0.55, 0.40, 0.25}}
     firsts = set()
     for _ in range(3):
         _, infos = env.reset()
