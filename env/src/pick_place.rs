@@ -120,29 +120,27 @@ impl PickPlaceCell {
         let c = Vector3::from(config.pick_center_m);
         let up = Vector3::z() * config.approach_height_m;
         let place_left = Vector3::from(config.place_left_m);
-        let mut picks = [[[None; 2]; 3]; 2];
-        let mut places = [[None; 2]; 2];
-        for side in ArmSide::BOTH {
-            let (i, arm) = (index(side), robot.arm(side));
+        let arm_poses = |side: ArmSide| -> Result<_, CellError> {
+            let arm = robot.arm(side);
             let place = match side {
                 ArmSide::Right => Vector3::new(place_left.x, -place_left.y, place_left.z),
                 ArmSide::Left => place_left,
             };
             let carry = witness(arm, side, place + up, None, "carry")?;
-            places[i] = [
-                Some(carry),
-                Some(witness(arm, side, place, Some(&carry), "place")?),
-            ];
+            let places = [carry, witness(arm, side, place, Some(&carry), "place")?];
+            let mut picks = [[carry; 2]; 3];
             for (k, name) in PICK_NAMES.iter().enumerate() {
                 let p = c + Vector3::y() * (k as f64 - 1.0) * config.pick_spacing_m;
                 let approach =
                     witness(arm, side, p + up, Some(&carry), &format!("approach {name}"))?;
                 let pick = witness(arm, side, p, Some(&approach), &format!("pick {name}"))?;
-                picks[i][k] = [Some(approach), Some(pick)];
+                picks[k] = [approach, pick];
             }
-        }
-        let picks = picks.map(|a| a.map(|p| p.map(|t| t.expect("every pose solved"))));
-        let places = places.map(|p| p.map(|t| t.expect("every pose solved")));
+            Ok((picks, places))
+        };
+        let (right_picks, right_places) = arm_poses(ArmSide::Right)?;
+        let (left_picks, left_places) = arm_poses(ArmSide::Left)?;
+        let (picks, places) = ([right_picks, left_picks], [right_places, left_places]);
         let conflicts = std::array::from_fn(|r| {
             std::array::from_fn(|l| {
                 picks[0][r].iter().any(|a| {

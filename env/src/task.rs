@@ -183,6 +183,12 @@ impl TaskSampler {
         Err(self.error())
     }
 
+    /// The `pick-place` cell this sampler draws from; callers drawing many tasks build it once.
+    pub fn pick_place_cell(&self, robot: &DualArmRobot) -> Result<PickPlaceCell, TaskError> {
+        PickPlaceCell::new(robot, &self.pick_place, &self.limits_m, self.cycle_s)
+            .map_err(|_| self.error())
+    }
+
     fn error(&self) -> TaskError {
         TaskError {
             scenario: self.scenario.name(),
@@ -223,12 +229,7 @@ impl TaskSampler {
     ) -> Result<Task, TaskError> {
         match self.scenario {
             Scenario::MovingTarget => {}
-            Scenario::PickPlace => {
-                let cell =
-                    PickPlaceCell::new(robot, &self.pick_place, &self.limits_m, self.cycle_s)
-                        .map_err(|_| self.error())?;
-                return Ok(cell.sample(rng));
-            }
+            Scenario::PickPlace => return Ok(self.pick_place_cell(robot)?.sample(rng)),
             _ => return self.sample_static(robot, range, rng),
         }
         for _ in 0..MAX_DRAWS {

@@ -266,6 +266,9 @@ impl DualArmEnv {
                 ..self.sampler.clone()
             };
             sampler.sample(&self.robot, range, &mut self.rng)?
+        } else if let Some(cell) = &self.cell {
+            // The env's own cell: the sampler would rebuild it every round.
+            cell.sample(&mut self.rng)
         } else {
             self.sampler.sample(&self.robot, range, &mut self.rng)?
         };

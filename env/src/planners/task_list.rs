@@ -33,11 +33,19 @@ pub fn sample_tasks(
     seed: u64,
 ) -> Result<Vec<Task>, TaskError> {
     let base = scenario_seed(seed, sampler.scenario);
+    // The pick-place cell (IK over every pose) is built once, not per task.
+    let cell = match sampler.scenario {
+        Scenario::PickPlace => Some(sampler.pick_place_cell(robot)?),
+        _ => None,
+    };
     (0..n)
         .into_par_iter()
         .map(|i| {
             let mut rng = ChaCha8Rng::seed_from_u64(env_seed(base, i));
-            sampler.sample(robot, range, &mut rng)
+            match &cell {
+                Some(cell) => Ok(cell.sample(&mut rng)),
+                None => sampler.sample(robot, range, &mut rng),
+            }
         })
         .collect()
 }
