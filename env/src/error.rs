@@ -1,7 +1,7 @@
 //! `EnvError`: why the environment refused a step, a reset or a measured state.
 
 use crate::robot::ArmSide;
-use crate::task::TaskError;
+use crate::sampler::TaskError;
 use crate::world::WorldError;
 
 /// Errors of the environment.

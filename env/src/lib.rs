@@ -23,6 +23,7 @@ pub mod report;
 pub mod reward;
 pub mod robot;
 pub mod safety;
+pub mod sampler;
 pub mod snapshot;
 pub mod step_result;
 pub mod task;

@@ -13,16 +13,10 @@
 //! whose targets stop where their configurations are free, so every round can end in success.
 
 use nalgebra::Isometry3;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 
-use crate::config::Scenario;
+use crate::config::MovingTargetConfig;
 use crate::robot::{ArmModel, DualArmRobot};
-use crate::task::{Task, TaskSampler, hash_task, pair_in_collision};
-
-/// Configurations drawn after the task's target: the default speed covers 0.45 m in 3 s, about
-/// one segment, so the spline's end is seldom reached.
-const EXTRA_WAYPOINTS: usize = 3;
+use crate::task::pair_in_collision;
 
 /// Where one arm's target is after some cycle.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,29 +35,20 @@ pub struct TargetPath {
 }
 
 impl TargetPath {
-    /// The path of `task` with `sampler`'s moving-target settings (`None` only where no waypoint
-    /// could be drawn).
-    pub fn of_task(robot: &DualArmRobot, sampler: &TaskSampler, task: &Task) -> Option<Self> {
-        let mut rng = ChaCha8Rng::seed_from_u64(hash_task(0x4d4f_5649_4e47, task));
-        // Waypoints from the full eq. 25 ranges, drawn as the random scenario draws them.
-        let sampler = TaskSampler {
-            scenario: Scenario::Random,
-            ..sampler.clone()
-        };
-        let mut right = vec![task.right.start_joints, task.right.target_joints];
-        let mut left = vec![task.left.start_joints, task.left.target_joints];
-        for _ in 0..EXTRA_WAYPOINTS {
-            let (r, l) = sampler.draw_pair(robot, 1.0, &mut rng).ok()?;
-            right.push(r);
-            left.push(l);
-        }
-        let (m, dt) = (&sampler.moving_target, sampler.cycle_s);
-        let n = m.moving_cycles(dt);
-        let step = (m.speed_m_s * dt, m.rate_rad_s * dt);
-        let r = arm_points(&robot.right, &right, n, step);
-        let l = arm_points(&robot.left, &left, n, step);
+    /// The path through both arms' joint-space `waypoints` ([right, left]; the first is where the
+    /// targets start), moving as `config` allows every `cycle_s`.
+    pub fn through(
+        robot: &DualArmRobot,
+        [right, left]: [&[[f64; 7]]; 2],
+        config: &MovingTargetConfig,
+        cycle_s: f64,
+    ) -> Self {
+        let n = config.moving_cycles(cycle_s);
+        let step = (config.speed_m_s * cycle_s, config.rate_rad_s * cycle_s);
+        let r = arm_points(&robot.right, right, n, step);
+        let l = arm_points(&robot.left, left, n, step);
         let points = r.into_iter().zip(l).map(|(r, l)| [r, l]).collect();
-        Some(Self { points })
+        Self { points }
     }
 
     /// Whether the targets' configurations where they stop are closer than the Table 4 limits.

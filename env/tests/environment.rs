@@ -19,8 +19,9 @@ use dual_arm_env::env::{DualArmEnv, StepResult};
 use dual_arm_env::hindsight::ToolPose;
 use dual_arm_env::observation::ObservationSpec;
 use dual_arm_env::reward::quat_distance;
+use dual_arm_env::sampler::TaskSampler;
 use dual_arm_env::task::{
-    ArmTask, Task, TaskSampler, arm_capsules, fixed_tool_rotation, sample_joints, sample_joints_in,
+    ArmTask, Task, arm_capsules, fixed_tool_rotation, sample_joints, sample_joints_in,
 };
 use dual_arm_env::vec_env::VecEnv;
 use dual_arm_env::world::RobotWorld;

@@ -11,11 +11,11 @@ use dual_arm_env::config::{EnvConfig, Scenario};
 use dual_arm_env::config_file::ConfigFile;
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::DualArmEnv;
-use dual_arm_env::moving_target::TargetPath;
 use dual_arm_env::planners::{
     EpisodeOptions, JointLinear, RrtConfig, RrtReplan, run_episode, sample_tasks,
 };
-use dual_arm_env::task::{Task, TaskSampler, pair_in_collision};
+use dual_arm_env::sampler::TaskSampler;
+use dual_arm_env::task::{Task, pair_in_collision};
 use dual_arm_env::{ArmSide, DualArmRobot};
 
 fn shipped() -> (EnvConfig, Arc<DualArmRobot>) {
@@ -44,8 +44,8 @@ fn targets_start_on_the_tools_move_within_their_limits_and_stop_where_they_are_f
     assert_eq!(n, 375, "3 s of 8 ms cycles");
     let mut moved_m = 0.0;
     for task in &tasks {
-        let path = TargetPath::of_task(&robot, &sampler, task).unwrap();
-        assert_eq!(path, TargetPath::of_task(&robot, &sampler, task).unwrap());
+        let path = sampler.target_path(&robot, task).unwrap();
+        assert_eq!(path, sampler.target_path(&robot, task).unwrap());
         assert_eq!(path.moving_cycles(), n);
         for (i, (arm, start)) in [
             (&robot.right, &task.right.start_joints),

@@ -16,9 +16,12 @@ use dual_arm_env::pick_place::{PICK_NAMES, PickPlaceCell, Stage, tool_down};
 use dual_arm_env::planners::{
     EpisodeOptions, JointLinear, Planner, RrtConfig, RrtReplan, run_episode, sample_tasks,
 };
-use dual_arm_env::task::{TaskSampler, pair_in_collision};
+use dual_arm_env::sampler::TaskSampler;
+use dual_arm_env::task::pair_in_collision;
 use dual_arm_env::{ArmSide, DualArmRobot};
 use nalgebra::{Isometry3, Translation3, Vector3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 
 fn shipped() -> (EnvConfig, Arc<DualArmRobot>) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/default.toml");
@@ -363,7 +366,17 @@ fn rrt_connect_completes_the_cell_with_the_rule() {
 fn an_unreachable_cell_is_refused_naming_the_table() {
     let (mut env_cfg, robot) = shipped();
     env_cfg.pick_place.pick_center_m = [1.5, 0.0, 0.76];
-    let Err(e) = DualArmEnv::new(robot, &env_cfg, 0, 1.0) else {
+    let Err(e) = DualArmEnv::new(robot.clone(), &env_cfg, 0, 1.0) else {
+        panic!("a cell 1.5 m away is out of reach")
+    };
+    let text = e.to_string();
+    assert!(
+        text.contains("env.pick_place") && text.contains("approach a"),
+        "{text}"
+    );
+    // The task lists of `evaluate` draw through the sampler: the same message, not a generic one.
+    let sampler = TaskSampler::new(&env_cfg, Scenario::PickPlace);
+    let Err(e) = sampler.sample(&robot, 1.0, &mut ChaCha8Rng::seed_from_u64(0)) else {
         panic!("a cell 1.5 m away is out of reach")
     };
     let text = e.to_string();

@@ -13,7 +13,8 @@ use dual_arm_env::planners::{
     ArmAnglePath, Command, EpisodeOptions, JointLinear, Planner, RrtConfig, RrtConnect,
     WorkspaceLinear, plan_rrt_connect, run_episode, sample_tasks,
 };
-use dual_arm_env::task::{ArmTask, Task, TaskSampler, fixed_tool_rotation, pair_in_collision};
+use dual_arm_env::sampler::TaskSampler;
+use dual_arm_env::task::{ArmTask, Task, fixed_tool_rotation, pair_in_collision};
 use dual_arm_env::{ArmModel, ArmSide, DualArmRobot};
 use nalgebra::{Isometry3, Point3, Translation3};
 use rand::SeedableRng;

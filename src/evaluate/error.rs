@@ -16,7 +16,7 @@ pub enum EvalError {
     Env(#[from] dual_arm_env::env::EnvError),
     /// No task list could be drawn for a scenario.
     #[error(transparent)]
-    Task(#[from] dual_arm_env::task::TaskError),
+    Task(#[from] dual_arm_env::sampler::TaskError),
     /// `sac` was asked for without `--checkpoint`.
     #[error("planner sac needs a checkpoint (--checkpoint RUN_DIR)")]
     MissingCheckpoint,

@@ -6,9 +6,9 @@ use std::path::Path;
 
 use dual_arm_env::DualArmRobot;
 use dual_arm_env::config::{EnvConfig, Scenario};
-use dual_arm_env::moving_target::TargetPath;
 use dual_arm_env::planners::EpisodeRecord;
-use dual_arm_env::task::{Task, TaskSampler};
+use dual_arm_env::sampler::TaskSampler;
+use dual_arm_env::task::Task;
 use serde::Serialize;
 
 use super::results::{EvalResults, ScenarioResults, create_dir};
@@ -231,7 +231,7 @@ fn pictured_task(
     }
     let sampler = TaskSampler::new(env, scenario);
     let Some(path) = (scenario == Scenario::MovingTarget)
-        .then(|| TargetPath::of_task(robot, &sampler, task))
+        .then(|| sampler.target_path(robot, task))
         .flatten()
     else {
         return (*task, None);

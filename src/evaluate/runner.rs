@@ -12,7 +12,7 @@ use dual_arm_env::planners::{
     ArmAnglePath, EpisodeOptions, EpisodeRecord, JointLinear, Planner, RrtConfig, RrtConnect,
     RrtReplan, WorkspaceLinear, run_episode, sample_tasks,
 };
-use dual_arm_env::task::TaskSampler;
+use dual_arm_env::sampler::TaskSampler;
 use dual_arm_env::vec_env::env_seed;
 use rayon::prelude::*;
 

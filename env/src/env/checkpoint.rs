@@ -2,7 +2,6 @@
 //! round's target path rebuilt from its task.
 
 use super::{ArmSnapshot, DualArmEnv, EnvSnapshot, index};
-use crate::moving_target::TargetPath;
 use crate::robot::ArmSide;
 use crate::task::{ArmTask, Task};
 
@@ -41,7 +40,7 @@ impl DualArmEnv {
                 right: arm(&self.robot.right, rs, rt),
                 left: arm(&self.robot.left, ls, lt),
             };
-            self.target_path = TargetPath::of_task(&self.robot, &self.sampler, &self.round_task);
+            self.target_path = self.sampler.target_path(&self.robot, &self.round_task);
         }
         for side in ArmSide::BOTH {
             let i = index(side);

@@ -26,9 +26,10 @@ use crate::reward::{DenseReward, dense_reward};
 use crate::robot::{ArmSide, DualArmRobot};
 pub use crate::safety::Events;
 use crate::safety::{Command, Proposal, SafetyLayer, pair_distances};
+use crate::sampler::TaskSampler;
 pub use crate::snapshot::{ArmSnapshot, EnvSnapshot, MeasuredArm};
 pub use crate::step_result::{ArmStep, Observation, StepResult};
-use crate::task::{Task, TaskSampler};
+use crate::task::Task;
 use crate::world::DynamicWorld;
 
 mod checkpoint;
@@ -286,7 +287,7 @@ impl DualArmEnv {
         self.arms = ArmState::of_task(&self.robot, &task);
         self.round_task = task;
         self.target_path = moving
-            .then(|| TargetPath::of_task(&self.robot, &self.sampler, &task))
+            .then(|| self.sampler.target_path(&self.robot, &task))
             .flatten();
         if self.target_path.is_some() {
             // The target starts on the tool: its quaternion sign is the tool's.

@@ -7,7 +7,8 @@ use rayon::prelude::*;
 
 use crate::config::Scenario;
 use crate::robot::DualArmRobot;
-use crate::task::{Task, TaskError, TaskSampler};
+use crate::sampler::{TaskError, TaskSampler};
+use crate::task::Task;
 use crate::vec_env::env_seed;
 
 /// The seed of one scenario's task list, derived from the evaluation seed.
