@@ -3,6 +3,7 @@
 
 pub mod checkpoint;
 pub mod config;
+pub mod demonstrations;
 mod error;
 pub mod evaluation;
 pub mod hindsight;
