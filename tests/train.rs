@@ -171,50 +171,6 @@ fn resuming_with_hindsight_relabelling_equals_an_uninterrupted_run() {
     }
 }
 
-/// Demonstrations (`train.demonstrations`): after each round with a self-collision the teacher's
-/// run of the same task goes into a buffer after the environments', counted in the state, and
-/// resume stays exact. The teacher's rows are RRT-Connect's collision-free path: few of them are
-/// event cycles (−8), and most of its runs end at the target (a terminal row).
-#[test]
-fn demonstrations_fill_their_own_buffer_and_resume_exactly() {
-    let mut config = smoke();
-    config.env.scenario = Scenario::CollisionProne;
-    config.train.demonstrations = true;
-    config.sac.n_buffers = config.env.num_envs + 1;
-    // No hindsight copies and room for every row, so that the counts below are exact.
-    config.train.hindsight_relabels = 0;
-    config.sac.replay_capacity = 30_000;
-    config.env.max_steps = 200;
-    config.train.total_steps = 2_000;
-    config.train.checkpoint_every = 500;
-    let (state, _) = resume_equals_whole(&config, "whole-demo", "split-demo");
-    let (demos, stored) = state.demonstrations;
-    assert!(demos >= 2, "{demos} demonstrations in 2 000 collision-prone steps");
-    let dir = fresh_dir("demo-count");
-    train_with(&config, &options(&dir, false)).unwrap();
-    let (agents, _) = checkpoint::load(&dir.join("checkpoint"), &config.sac).unwrap();
-    std::fs::remove_dir_all(&dir).unwrap();
-    for (a, agent) in [&agents.right, &agents.left].into_iter().enumerate() {
-        let buffers = agent.replay().buffers();
-        let envs: usize = buffers[..config.env.num_envs].iter().map(|b| b.len()).sum();
-        assert_eq!(envs as u64, state.transitions[a], "arm {a}: the envs' own rows");
-        let demo = &buffers[config.env.num_envs];
-        assert_eq!(demo.len() as u64, stored[a], "arm {a}: the demonstrations' rows");
-        let rows: Vec<_> = (0..demo.len()).filter_map(|k| demo.get(k)).collect();
-        let events = rows.iter().filter(|r| r.reward == -8.0).count();
-        let reached = rows.iter().filter(|r| r.terminated).count();
-        assert!(
-            events * 50 <= rows.len(),
-            "arm {a}: {events} of {} demonstration rows are event cycles",
-            rows.len()
-        );
-        assert!(
-            reached as u64 * 2 >= demos,
-            "arm {a}: {reached} of {demos} demonstrations reach the target"
-        );
-    }
-}
-
 fn resume_equals_whole(
     config: &TrainConfig,
     whole: &str,
@@ -242,8 +198,8 @@ fn resume_equals_whole(
     );
     assert!(a.right.replay() == b.right.replay() && a.left.replay() == b.left.replay());
     assert_eq!(
-        (sa.step, sa.rounds, sa.transitions, sa.demonstrations),
-        (sb.step, sb.rounds, sb.transitions, sb.demonstrations)
+        (sa.step, sa.rounds, sa.transitions),
+        (sb.step, sb.rounds, sb.transitions)
     );
     assert_eq!(sa.curriculum, sb.curriculum);
     assert_eq!(sa.envs, sb.envs);

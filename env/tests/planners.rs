@@ -10,8 +10,8 @@ use dual_arm_env::config::{CurriculumConfig, EnvConfig, Scenario};
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::DualArmEnv;
 use dual_arm_env::planners::{
-    ArmAnglePath, Command, EpisodeOptions, JointLinear, Planner, RrtConfig, RrtConnect, RrtTeacher,
-    WorkspaceLinear, action_toward, plan_rrt_connect, run_episode, sample_tasks,
+    ArmAnglePath, Command, EpisodeOptions, JointLinear, Planner, RrtConfig, RrtConnect,
+    WorkspaceLinear, plan_rrt_connect, run_episode, sample_tasks,
 };
 use dual_arm_env::sampler::TaskSampler;
 use dual_arm_env::task::{ArmTask, Task, fixed_tool_rotation, pair_in_collision};
@@ -422,81 +422,4 @@ fn workspace_linear_interpolates_or_holds_the_arm_angle() {
         interpolated > 40 && arrived == interpolated,
         "{arrived} of {interpolated}"
     );
-}
-
-#[test]
-fn rrt_teacher_reaches_collision_prone_targets_through_the_action_space() {
-    // The shipped env (default.toml's safety layer): the teacher's actions are judged as the
-    // policy's are, and its demonstrations are worth having only if they succeed without events.
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../configs/default.toml");
-    let (file, robot) = dual_arm_env::config_file::ConfigFile::load(&path).expect("default.toml");
-    let (config, robot) = (file.env, Arc::new(robot));
-    let tasks = sample_tasks(
-        &robot,
-        &TaskSampler::new(&config, Scenario::CollisionProne),
-        1.0,
-        60,
-        11,
-    )
-    .unwrap();
-    let mut env = DualArmEnv::new(Arc::clone(&robot), &config, 0, 1.0).unwrap();
-    let curriculum = Curriculum::final_values(config.curriculum);
-    let (mut successes, mut collisions) = (0, 0);
-    for (i, task) in tasks.iter().enumerate() {
-        let mut teacher = RrtTeacher::new(RrtConfig::default());
-        let r = run_episode(
-            &mut env,
-            task,
-            i,
-            &mut teacher,
-            &curriculum,
-            EpisodeOptions::default(),
-        )
-        .unwrap();
-        successes += usize::from(r.success);
-        collisions += usize::from(r.events.self_collision);
-        // Every command is a tool action inside the box.
-    }
-    eprintln!("rrt-teacher: {successes} / 60 succeeded, {collisions} with a self-collision");
-    assert!(successes >= 57, "{successes} / 60 succeeded");
-    assert!(collisions <= 2, "{collisions} / 60 with a self-collision");
-}
-
-#[test]
-fn the_teachers_action_reaches_a_near_configuration_in_one_cycle() {
-    // A joint target within one action of the current pose: one step of the env lands on it
-    // (the inverse of the env's action → tool pose → IK map).
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../configs/default.toml");
-    let (file, robot) = dual_arm_env::config_file::ConfigFile::load(&path).expect("default.toml");
-    let (config, robot) = (file.env, Arc::new(robot));
-    let tasks = sample_tasks(&robot, &sampler(Scenario::Random), 1.0, 20, 3).unwrap();
-    let mut env = DualArmEnv::new(Arc::clone(&robot), &config, 0, 1.0).unwrap();
-    let curriculum = Curriculum::final_values(config.curriculum);
-    let mut checked = 0;
-    for task in &tasks {
-        env.start_round(*task);
-        let q = [*env.joints(ArmSide::Right), *env.joints(ArmSide::Left)];
-        // A small joint move: 2 mrad on every joint.
-        let goal = q.map(|j| j.map(|v| v + 0.002));
-        let actions = [
-            action_toward(&env, ArmSide::Right, &goal[0]),
-            action_toward(&env, ArmSide::Left, &goal[1]),
-        ];
-        assert!(actions.iter().flatten().all(|a| a.abs() <= 1.0));
-        let r = env.step(&actions, &curriculum).unwrap();
-        if r.right.events.any() || r.left.events.any() {
-            continue;
-        }
-        for (side, g) in ArmSide::BOTH.into_iter().zip(&goal) {
-            let reached = env.joints(side);
-            let err = reached
-                .iter()
-                .zip(g)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max);
-            assert!(err < 1e-6, "{side:?}: {err} rad from the joint target");
-        }
-        checked += 1;
-    }
-    assert!(checked >= 15, "{checked} tasks checked");
 }

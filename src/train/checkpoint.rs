@@ -77,9 +77,6 @@ pub struct LoopState {
     pub recent_rounds: Vec<RoundRecord>,
     /// The current metrics interval.
     pub interval: IntervalProgress,
-    /// Demonstrations recorded (`train.demonstrations`) and their transitions per agent.
-    #[serde(default)]
-    pub demonstrations: (u64, [u64; 2]),
     /// Each environment's arms' transitions of the round in progress, kept for hindsight
     /// relabelling (`train.hindsight_relabels`), right and left; saved in `hindsight.bin`, not in
     /// `state.json` (absent: none kept).
@@ -229,7 +226,6 @@ impl LoopState {
             rng_updates,
             recent_rounds: Vec::new(),
             interval: IntervalProgress::default(),
-            demonstrations: (0, [0; 2]),
             hindsight: Vec::new(),
         }
     }

@@ -36,12 +36,6 @@ pub struct TrainSection {
     /// times, the target replaced by a pose the arm reached later in the same round (default:
     /// 0, off).
     pub hindsight_relabels: usize,
-    /// After every round with a self-collision, RRT-Connect's path for the same task driven
-    /// through the action space (`rrt-teacher`) goes into both agents' replays as a
-    /// demonstration, in a buffer of its own after the environments' (`sac.n_buffers` =
-    /// `env.num_envs` + 1), so that one gradient step in `sac.n_buffers` learns from them
-    /// (default: false).
-    pub demonstrations: bool,
     /// At every checkpoint the run writes `average/`, the deployable policy: the mean weights of
     /// its policy snapshots of the last this share of the steps done, the checkpoint's included
     /// (0.3 at `default.toml`'s 400 000 steps: the 7 snapshots from 280 000 on; at 104 000 the 3
@@ -67,7 +61,6 @@ impl Default for TrainSection {
             log_every: 1_000,
             recent_rounds: 100,
             hindsight_relabels: 0,
-            demonstrations: false,
             average_window_share: 0.3,
             eval_tasks: 100,
             eval_seed: 100,
@@ -133,17 +126,10 @@ impl TrainConfig {
                 self.sac.obs_dim
             ));
         }
-        let buffers = self.env.num_envs + usize::from(self.train.demonstrations);
-        if self.sac.n_buffers != buffers {
+        if self.sac.n_buffers != self.env.num_envs {
             return Err(format!(
-                "sac.n_buffers = {}: must be {buffers}: one replay buffer per environment (env.num_envs = {}){}",
-                self.sac.n_buffers,
-                self.env.num_envs,
-                if self.train.demonstrations {
-                    " and one for the demonstrations (train.demonstrations)"
-                } else {
-                    ""
-                }
+                "sac.n_buffers = {}: must equal env.num_envs = {} (one replay buffer per environment)",
+                self.sac.n_buffers, self.env.num_envs
             ));
         }
         let scenario = self.env.scenario;

@@ -55,9 +55,6 @@ pub enum TrainError {
     /// The deployable policy (`average/`) could not be written.
     #[error("the average policy: {0}")]
     Average(#[from] AverageError),
-    /// A demonstration (`train.demonstrations`) could not be recorded.
-    #[error("demonstration: {0}")]
-    Demonstration(#[from] super::demonstrations::DemonstrationError),
     /// `--resume` on a run with another config.
     #[error("resume {run_dir}: {message}")]
     Resume {

@@ -3,7 +3,6 @@
 
 pub mod checkpoint;
 pub mod config;
-pub mod demonstrations;
 mod error;
 pub mod evaluation;
 pub mod hindsight;

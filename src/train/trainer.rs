@@ -14,7 +14,6 @@ use std::time::Instant;
 use dual_arm_env::env::StepResult;
 use dual_arm_env::hindsight::{ArmTransitionPoses, ToolPose};
 use dual_arm_env::observation::ObservationSpec;
-use dual_arm_env::task::Task;
 use dual_arm_env::vec_env::VecEnv;
 use dual_arm_env::{ArmSide, DualArmRobot};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -23,7 +22,6 @@ use rand_chacha::ChaCha8Rng;
 
 use super::checkpoint::{self, IntervalProgress, LoopState};
 use super::config::TrainConfig;
-use super::demonstrations::Teacher;
 pub use super::error::TrainError;
 use super::error::io_error;
 use super::evaluation::{self, EvalRow};
@@ -149,9 +147,6 @@ struct Buffers {
     actions: [Vec<f32>; 2],
     pairs: Vec<[[f32; 8]; 2]>,
     tools_before: Vec<[ToolPose; 2]>,
-    /// Each environment's task before the cycle (demonstrations: the env resets a round that
-    /// ends).
-    tasks_before: Vec<Task>,
 }
 
 /// Wall-clock bookkeeping: the time of earlier sessions of the run, this session's start and the
@@ -185,7 +180,6 @@ struct Run<'a> {
     history: Vec<IntervalRow>,
     last_row: IntervalRow,
     buf: Buffers,
-    teacher: Option<Teacher>,
     clock: Clock,
     bar: ProgressBar,
 }
@@ -303,12 +297,6 @@ impl<'a> Run<'a> {
             actions: [vec![0.0; n * 8], vec![0.0; n * 8]],
             pairs: vec![[[0.0; 8]; 2]; n],
             tools_before: vec![[ToolPose::default(); 2]; n],
-            tasks_before: Vec::with_capacity(n),
-        };
-        let teacher = if t.demonstrations {
-            Some(Teacher::new(Arc::clone(&robot), &config.env)?)
-        } else {
-            None
         };
         let bar = progress_bar(options.progress, t.total_steps, state.step);
         let clock = Clock {
@@ -330,7 +318,6 @@ impl<'a> Run<'a> {
             events,
             history,
             buf,
-            teacher,
             clock,
             bar,
         })
@@ -384,13 +371,6 @@ impl<'a> Run<'a> {
             env: &self.config.env,
             curriculum: &curriculum,
         });
-        if self.teacher.is_some() {
-            buf.tasks_before.clear();
-            buf.tasks_before
-                .extend(self.venv.envs().iter().map(|e| *e.round_task()));
-        }
-        // The demonstrations' buffer is the one after the environments'.
-        let demo_buffer = self.venv.len();
         let results = self.venv.step(&buf.pairs)?;
         self.state.step += 1;
         for (i, r) in results.iter().enumerate() {
@@ -403,7 +383,7 @@ impl<'a> Run<'a> {
                 result: r,
                 tools_before: &buf.tools_before[i],
             };
-            let collided = record_step(
+            record_step(
                 &mut self.agents,
                 &mut self.state,
                 &mut self.log,
@@ -411,18 +391,6 @@ impl<'a> Run<'a> {
                 &transition,
             )
             .map_err(io_error(&self.options.run_dir))?;
-            if let (true, Some(teacher)) = (collided, &mut self.teacher) {
-                let stored = teacher.demonstrate(
-                    &buf.tasks_before[i],
-                    &curriculum,
-                    demo_buffer,
-                    &mut self.agents,
-                )?;
-                let d = &mut self.state.demonstrations;
-                d.0 += 1;
-                d.1[0] += stored[0];
-                d.1[1] += stored[1];
-            }
         }
         Ok(())
     }
@@ -612,15 +580,14 @@ struct Transition<'b> {
 }
 
 /// Stores one environment's transitions and, where an arm's part of the round ended, their
-/// hindsight copies (`how`, per arm); closes the round when it ended. Returns whether it
-/// closed a round in which either arm had a self-collision.
+/// hindsight copies (`how`, per arm); closes the round when it ended.
 fn record_step(
     agents: &mut DualAgents,
     state: &mut LoopState,
     log: &mut MetricsLog,
     how: &[Relabelling; 2],
     transition: &Transition,
-) -> std::io::Result<bool> {
+) -> std::io::Result<()> {
     let Transition {
         env_index: i,
         obs,
@@ -678,10 +645,8 @@ fn record_step(
                 .map_err(std::io::Error::other)?;
         }
     }
-    let mut collided = false;
     if r.round_ended {
         let progress = std::mem::take(&mut state.rounds_in_progress[i]);
-        collided = progress.events.iter().any(|e| e.self_collision);
         state.rounds += 1;
         log.round(RoundRecord {
             step: state.step,
@@ -693,7 +658,7 @@ fn record_step(
             reached: progress.reached,
         })?;
     }
-    Ok(collided)
+    Ok(())
 }
 
 fn write_scalars(events: &mut EventWriter, row: &IntervalRow) -> std::io::Result<()> {

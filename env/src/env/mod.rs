@@ -255,11 +255,6 @@ impl DualArmEnv {
         self.rng = rng;
     }
 
-    /// The task of the round in progress.
-    pub fn round_task(&self) -> &Task {
-        &self.round_task
-    }
-
     /// Starts a new round with a task sampled at S = `range`; with `moving_target.share` > 0,
     /// that share of the rounds are moving-target rounds.
     pub fn reset(&mut self, range: f64) -> Result<(), EnvError> {

@@ -7,7 +7,6 @@ mod joint_linear;
 mod planner;
 mod rrt_connect;
 mod rrt_replan;
-mod rrt_teacher;
 mod task_list;
 mod workspace_linear;
 
@@ -19,6 +18,5 @@ pub use joint_linear::{JointLinear, SPEED_MARGIN};
 pub use planner::{Command, Planner, Replanning, sync_step};
 pub use rrt_connect::{RrtConfig, RrtConnect, RrtPath, plan_rrt_connect};
 pub use rrt_replan::{RrtReplan, cycles_waited};
-pub use rrt_teacher::{RrtTeacher, action_toward};
 pub use task_list::{sample_tasks, scenario_seed};
 pub use workspace_linear::{ArmAnglePath, WorkspaceLinear};
