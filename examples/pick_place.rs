@@ -23,7 +23,7 @@ use std::time::{Duration, Instant};
 use dual_arm_env::config::{EnvConfig, Scenario, SimMode};
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::DualArmEnv;
-use dual_arm_env::pick_place::{PICK_NAMES, PickPlaceCell, Stage};
+use dual_arm_env::pick_place::{PICK_NAMES, Stage};
 use dual_arm_env::{ArmSide, DualArmRobot};
 use dual_arm_sac::deploy::{Planner, ToolTarget};
 use dual_arm_sac::evaluate::write_paths_picture;
@@ -96,12 +96,12 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     let tolerances = Curriculum::final_values(config.curriculum);
     let mut cell_sim = DualArmEnv::new(Arc::clone(&robot), &config, 1, 1.0)?;
     cell_sim.set_take_turns(args.take_turns);
-    let cell = PickPlaceCell::new(
-        &robot,
-        &config.pick_place,
-        &config.collision_limits.as_array(),
-        config.cycle_s,
-    )?;
+    // The env's own cell: the poses it drives the arms through.
+    let cell = Arc::clone(
+        cell_sim
+            .pick_place_cell()
+            .ok_or("the pick-place env has its cell")?,
+    );
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
 
     let mut latencies_us = Vec::new();

@@ -9,7 +9,7 @@ use std::sync::Arc;
 use deploy_common::{
     random_observations, scratch, shipped_bundle, shipped_checkpoint, shipped_policies,
 };
-use dual_arm_env::config::Scenario;
+use dual_arm_env::config::{EnvConfig, Scenario};
 use dual_arm_env::curriculum::Curriculum;
 use dual_arm_env::env::DualArmEnv;
 use dual_arm_env::observation::ObservationSpec;
@@ -214,15 +214,12 @@ fn planner_step_gives_the_joint_targets_of_the_training_policy_and_environment()
     let (config, policies) = shipped_policies();
     let robot = Arc::new(DualArmRobot::load(&config.robot.role_map).unwrap());
     let curriculum = Curriculum::final_values(config.env.curriculum);
-    let sampler = TaskSampler {
-        scenario: config.env.scenario,
-        limits_m: config.env.collision_limits.as_array(),
-        collision_prone_half_width_m: config.env.collision_prone_half_width_m,
-        joint_ranges_rad: None,
-        moving_target: config.env.moving_target,
-        pick_place: config.env.pick_place,
-        cycle_s: config.env.cycle_s,
+    // Eq. 25 over the whole joint limits, not the trained ranges.
+    let full_ranges = EnvConfig {
+        task_joint_ranges_deg: None,
+        ..config.env.clone()
     };
+    let sampler = TaskSampler::new(&robot, &full_ranges, config.env.scenario).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(21);
     let mut env = DualArmEnv::new(Arc::clone(&robot), &config.env, 0, 1.0).unwrap();
     let (mut worst_joint, mut worst_action, mut cycles, mut events) = (0.0f64, 0.0f32, 0, 0);

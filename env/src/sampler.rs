@@ -7,11 +7,13 @@
 //! out-of-limit draws are rejected), `collision-prone` (eq. 25 draws whose start and target tool
 //! points both lie in |y| ≤ w).
 
+use std::sync::Arc;
+
 use nalgebra::{Isometry3, Translation3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::config::{EnvConfig, MovingTargetConfig, PickPlaceConfig, Scenario};
+use crate::config::{EnvConfig, MovingTargetConfig, Scenario};
 use crate::moving_target::TargetPath;
 use crate::pick_place::{CellError, PickPlaceCell};
 use crate::robot::{ArmModel, DualArmRobot};
@@ -45,37 +47,62 @@ pub enum TaskError {
     Cell(#[from] CellError),
 }
 
-/// Samples tasks for one scenario.
+/// Samples tasks for one scenario. Built from an [`EnvConfig`] only ([`Self::new`]), so that the
+/// pick-place cell it draws from is built once, with the sampler, and always matches its keys.
 #[derive(Clone, Debug)]
 pub struct TaskSampler {
-    /// Scenario.
-    pub scenario: Scenario,
+    scenario: Scenario,
     /// Table 4 limits in C_indx order.
-    pub limits_m: [f64; 15],
+    limits_m: [f64; 15],
     /// Half width of the collision-prone zone (m).
-    pub collision_prone_half_width_m: f64,
+    collision_prone_half_width_m: f64,
     /// Eq. 25's per-joint [min, max] (rad) where not the joint limits (`env.task_joint_ranges_deg`).
-    pub joint_ranges_rad: Option<[[f64; 2]; 7]>,
+    joint_ranges_rad: Option<[[f64; 2]; 7]>,
     /// How `moving-target`'s targets move.
-    pub moving_target: MovingTargetConfig,
-    /// The `pick-place` scenario's cell.
-    pub pick_place: PickPlaceConfig,
+    moving_target: MovingTargetConfig,
     /// The control cycle (s), the moving targets' time step.
-    pub cycle_s: f64,
+    cycle_s: f64,
+    /// The `pick-place` cell (IK over every pose, so built once): `Some` exactly in `pick-place`.
+    cell: Option<Arc<PickPlaceCell>>,
 }
 
 impl TaskSampler {
-    /// The sampler `env` describes, for `scenario`.
-    pub fn new(env: &EnvConfig, scenario: Scenario) -> Self {
-        Self {
+    /// The sampler `env` describes, for `scenario`; in `pick-place`, with its cell (an error
+    /// names `env.pick_place` and the pose where the cell does not fit the robot).
+    pub fn new(
+        robot: &DualArmRobot,
+        env: &EnvConfig,
+        scenario: Scenario,
+    ) -> Result<Self, TaskError> {
+        let limits_m = env.collision_limits.as_array();
+        let cell = match scenario {
+            Scenario::PickPlace => Some(Arc::new(PickPlaceCell::new(
+                robot,
+                &env.pick_place,
+                &limits_m,
+                env.cycle_s,
+            )?)),
+            _ => None,
+        };
+        Ok(Self {
             scenario,
-            limits_m: env.collision_limits.as_array(),
+            limits_m,
             collision_prone_half_width_m: env.collision_prone_half_width_m,
             joint_ranges_rad: env.task_joint_ranges_rad(),
             moving_target: env.moving_target,
-            pick_place: env.pick_place,
             cycle_s: env.cycle_s,
-        }
+            cell,
+        })
+    }
+
+    /// The scenario this sampler draws.
+    pub fn scenario(&self) -> Scenario {
+        self.scenario
+    }
+
+    /// The `pick-place` cell this sampler draws from (`None` in other scenarios).
+    pub fn pick_place_cell(&self) -> Option<&Arc<PickPlaceCell>> {
+        self.cell.as_ref()
     }
 
     /// One arm's configuration for this scenario, or `None` if the draw is rejected.
@@ -131,6 +158,7 @@ impl TaskSampler {
         // Waypoints from the full eq. 25 ranges, drawn as the random scenario draws them.
         let random = Self {
             scenario: Scenario::Random,
+            cell: None,
             ..self.clone()
         };
         let mut right = vec![task.right.start_joints, task.right.target_joints];
@@ -146,16 +174,6 @@ impl TaskSampler {
             &self.moving_target,
             self.cycle_s,
         ))
-    }
-
-    /// The `pick-place` cell this sampler draws from; callers drawing many tasks build it once.
-    pub fn pick_place_cell(&self, robot: &DualArmRobot) -> Result<PickPlaceCell, TaskError> {
-        Ok(PickPlaceCell::new(
-            robot,
-            &self.pick_place,
-            &self.limits_m,
-            self.cycle_s,
-        )?)
     }
 
     fn error(&self) -> TaskError {
@@ -196,10 +214,10 @@ impl TaskSampler {
         range: f64,
         rng: &mut impl Rng,
     ) -> Result<Task, TaskError> {
-        match self.scenario {
-            Scenario::MovingTarget => {}
-            Scenario::PickPlace => return Ok(self.pick_place_cell(robot)?.sample(rng)),
-            _ => return self.sample_static(robot, range, rng),
+        match (&self.cell, self.scenario) {
+            (Some(cell), _) => return Ok(cell.sample(rng)),
+            (None, Scenario::MovingTarget) => {}
+            (None, _) => return self.sample_static(robot, range, rng),
         }
         for _ in 0..MAX_DRAWS {
             let task = self.sample_static(robot, range, rng)?;
@@ -209,6 +227,22 @@ impl TaskSampler {
             }
         }
         Err(self.error())
+    }
+
+    /// A `moving-target` task drawn with this sampler's keys whatever its scenario: the share of
+    /// moving-target rounds in training (`env.moving_target.share`).
+    pub fn sample_moving_target(
+        &self,
+        robot: &DualArmRobot,
+        range: f64,
+        rng: &mut impl Rng,
+    ) -> Result<Task, TaskError> {
+        let moving = Self {
+            scenario: Scenario::MovingTarget,
+            cell: None,
+            ..self.clone()
+        };
+        moving.sample(robot, range, rng)
     }
 
     fn sample_static(

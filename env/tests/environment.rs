@@ -1130,15 +1130,11 @@ fn task_joint_ranges_bound_the_drawn_joints_and_default_to_the_limits() {
         [-180.0, 180.0],
     ];
     let ranges: [[f64; 2]; 7] = deg.map(|[lo, hi]: [f64; 2]| [lo.to_radians(), hi.to_radians()]);
-    let sampler = TaskSampler {
-        scenario: Scenario::Random,
-        limits_m: config.collision_limits.as_array(),
-        collision_prone_half_width_m: 0.20,
-        joint_ranges_rad: Some(ranges),
-        moving_target: config.moving_target,
-        pick_place: config.pick_place,
-        cycle_s: config.cycle_s,
+    let ranged = EnvConfig {
+        task_joint_ranges_deg: Some(deg),
+        ..config.clone()
     };
+    let sampler = TaskSampler::new(&robot, &ranged, Scenario::Random).unwrap();
     // Eq. 25 at S = 0.9: every drawn joint inside the central 90 % of its range, and the draws
     // spread over nearly all of it (joint 3 exactly at its single value).
     let s = 0.9;
@@ -1202,15 +1198,7 @@ fn sampled_tasks_never_start_or_end_in_collision_and_respect_their_scenario() {
         (Scenario::CollisionProne, 2_000),
         (Scenario::FixedOrientation, 2_000),
     ] {
-        let sampler = TaskSampler {
-            scenario,
-            limits_m: limits,
-            collision_prone_half_width_m: 0.20,
-            joint_ranges_rad: None,
-            moving_target: Default::default(),
-            pick_place: Default::default(),
-            cycle_s: 0.008,
-        };
+        let sampler = TaskSampler::new(&robot, &config, scenario).unwrap();
         let mut rng = ChaCha8Rng::seed_from_u64(77);
         for _ in 0..count {
             let t = sampler.sample(&robot, 1.0, &mut rng).unwrap();

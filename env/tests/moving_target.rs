@@ -29,7 +29,7 @@ fn shipped() -> (EnvConfig, Arc<DualArmRobot>) {
 }
 
 fn tasks(env: &EnvConfig, robot: &DualArmRobot, n: usize) -> (TaskSampler, Vec<Task>) {
-    let sampler = TaskSampler::new(env, Scenario::MovingTarget);
+    let sampler = TaskSampler::new(robot, env, Scenario::MovingTarget).unwrap();
     let tasks = sample_tasks(robot, &sampler, 1.0, n, 3).expect("moving-target tasks");
     (sampler, tasks)
 }
@@ -77,7 +77,7 @@ fn targets_start_on_the_tools_move_within_their_limits_and_stop_where_they_are_f
         let [r, l] = path.at(n);
         assert!(!pair_in_collision(
             &robot,
-            &sampler.limits_m,
+            &env.collision_limits.as_array(),
             &robot.right.fk(&r.joints),
             &robot.left.fk(&l.joints)
         ));

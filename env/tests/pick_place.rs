@@ -20,8 +20,6 @@ use dual_arm_env::sampler::TaskSampler;
 use dual_arm_env::task::pair_in_collision;
 use dual_arm_env::{ArmSide, DualArmRobot};
 use nalgebra::{Isometry3, Translation3, Vector3};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 
 fn shipped() -> (EnvConfig, Arc<DualArmRobot>) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/default.toml");
@@ -163,7 +161,7 @@ fn tasks_draw_every_pair_of_different_picks() {
     let cell = cell(&env, &robot);
     let tasks = sample_tasks(
         &robot,
-        &TaskSampler::new(&env, Scenario::PickPlace),
+        &TaskSampler::new(&robot, &env, Scenario::PickPlace).unwrap(),
         1.0,
         300,
         1,
@@ -333,7 +331,7 @@ fn rrt_connect_completes_the_cell_with_the_rule() {
     let curriculum = Curriculum::final_values(env_cfg.curriculum);
     let tasks = sample_tasks(
         &robot,
-        &TaskSampler::new(&env_cfg, Scenario::PickPlace),
+        &TaskSampler::new(&robot, &env_cfg, Scenario::PickPlace).unwrap(),
         1.0,
         6,
         0,
@@ -375,8 +373,7 @@ fn an_unreachable_cell_is_refused_naming_the_table() {
         "{text}"
     );
     // The task lists of `evaluate` draw through the sampler: the same message, not a generic one.
-    let sampler = TaskSampler::new(&env_cfg, Scenario::PickPlace);
-    let Err(e) = sampler.sample(&robot, 1.0, &mut ChaCha8Rng::seed_from_u64(0)) else {
+    let Err(e) = TaskSampler::new(&robot, &env_cfg, Scenario::PickPlace) else {
         panic!("a cell 1.5 m away is out of reach")
     };
     let text = e.to_string();

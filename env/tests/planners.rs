@@ -26,16 +26,7 @@ fn robot() -> Arc<DualArmRobot> {
 }
 
 fn sampler(scenario: Scenario) -> TaskSampler {
-    let c = EnvConfig::default();
-    TaskSampler {
-        scenario,
-        limits_m: c.collision_limits.as_array(),
-        collision_prone_half_width_m: c.collision_prone_half_width_m,
-        joint_ranges_rad: None,
-        moving_target: c.moving_target,
-        pick_place: c.pick_place,
-        cycle_s: c.cycle_s,
-    }
+    TaskSampler::new(&robot(), &EnvConfig::default(), scenario).expect("the default cell fits")
 }
 
 fn env(robot: &Arc<DualArmRobot>) -> DualArmEnv {

@@ -6,7 +6,9 @@ use std::path::Path;
 
 use dual_arm_env::DualArmRobot;
 use dual_arm_env::config::{EnvConfig, Scenario};
+use dual_arm_env::pick_place::{PickPlaceCell, Stage};
 use dual_arm_env::planners::EpisodeRecord;
+use dual_arm_env::robot::ArmSide;
 use dual_arm_env::sampler::TaskSampler;
 use dual_arm_env::task::Task;
 use serde::Serialize;
@@ -226,10 +228,13 @@ fn pictured_task(
     scenario: Scenario,
     task: &Task,
 ) -> (Task, Option<[Vec<[f64; 3]>; 2]>) {
-    if scenario == Scenario::PickPlace {
-        return pick_place_picture(robot, env, task);
+    // (the round was drawn from this sampler: it cannot fail now)
+    let Ok(sampler) = TaskSampler::new(robot, env, scenario) else {
+        return (*task, None);
+    };
+    if let Some(cell) = sampler.pick_place_cell() {
+        return pick_place_picture(cell, task);
     }
-    let sampler = TaskSampler::new(env, scenario);
     let Some(path) = (scenario == Scenario::MovingTarget)
         .then(|| sampler.target_path(robot, task))
         .flatten()
@@ -250,17 +255,7 @@ fn pictured_task(
 
 /// A pick-place round as its picture marks it: the crosses at the picks, each arm's poses in
 /// their order as its path.
-fn pick_place_picture(
-    robot: &DualArmRobot,
-    env: &EnvConfig,
-    task: &Task,
-) -> (Task, Option<[Vec<[f64; 3]>; 2]>) {
-    use dual_arm_env::pick_place::{PickPlaceCell, Stage};
-    use dual_arm_env::robot::ArmSide;
-    let limits = env.collision_limits.as_array();
-    let Ok(cell) = PickPlaceCell::new(robot, &env.pick_place, &limits, env.cycle_s) else {
-        return (*task, None);
-    };
+fn pick_place_picture(cell: &PickPlaceCell, task: &Task) -> (Task, Option<[Vec<[f64; 3]>; 2]>) {
     let Some(picks) = cell.picks_of(task) else {
         return (*task, None);
     };

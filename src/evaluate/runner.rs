@@ -57,7 +57,7 @@ pub fn evaluate_scenario(
         trajectory_tasks,
         held_escape,
     } = spec;
-    let sampler = TaskSampler::new(env, scenario);
+    let sampler = TaskSampler::new(robot, env, scenario)?;
     let tasks = sample_tasks(robot, &sampler, range, n, seed)?;
     let curriculum = Curriculum::final_values(env.curriculum);
     // The env's own first task is never used: `run_episode` starts the given one (moving

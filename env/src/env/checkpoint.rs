@@ -49,7 +49,9 @@ impl DualArmEnv {
         if let Some(world) = &mut self.world {
             world.set_joints(&snapshot.arms[0].joints, &snapshot.arms[1].joints);
         }
-        self.pick_place = snapshot.pick_place.filter(|_| self.cell.is_some());
+        self.pick_place = snapshot
+            .pick_place
+            .filter(|_| self.sampler.pick_place_cell().is_some());
         self.cycle_in_round = snapshot.cycle_in_round;
         self.round_over = snapshot.round_over;
         self.rng = snapshot.rng.clone();

@@ -21,7 +21,7 @@ use crate::hindsight::{HindsightGoal, ToolPose};
 use crate::kinematics::{ArmFk, PoseGeometry};
 use crate::moving_target::TargetPath;
 use crate::observation::{FULL_OBS_DIM, ObservationSpec};
-use crate::pick_place::{PickPlaceCell, PickPlaceRound};
+use crate::pick_place::PickPlaceRound;
 use crate::reward::{DenseReward, dense_reward};
 use crate::robot::{ArmSide, DualArmRobot};
 pub use crate::safety::Events;
@@ -58,8 +58,6 @@ pub struct DualArmEnv {
     target_path: Option<TargetPath>,
     /// The task the round started with.
     round_task: Task,
-    /// The `pick-place` scenario's cell.
-    cell: Option<Arc<PickPlaceCell>>,
     /// The round's progress through the cell.
     pick_place: Option<PickPlaceRound>,
     /// Whether pick-place rounds give conflicting picks turns (planners that need the rule).
@@ -82,19 +80,10 @@ impl DualArmEnv {
         range: f64,
     ) -> Result<Self, EnvError> {
         let limits_m = config.collision_limits.as_array();
-        let sampler = TaskSampler::new(config, config.scenario);
+        let sampler = TaskSampler::new(&robot, config, config.scenario)?;
         let world = match config.mode {
             SimMode::Kinematic => None,
             SimMode::Dynamic => Some(DynamicWorld::new(&robot, &config.dynamics, config.cycle_s)?),
-        };
-        let cell = match config.scenario {
-            Scenario::PickPlace => Some(Arc::new(PickPlaceCell::new(
-                &robot,
-                &config.pick_place,
-                &limits_m,
-                config.cycle_s,
-            )?)),
-            _ => None,
         };
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let task = sampler.sample(&robot, range, &mut rng)?;
@@ -119,7 +108,6 @@ impl DualArmEnv {
             tracking_error_rad: 0.0,
             target_path: None,
             round_task: task,
-            cell,
             pick_place: None,
             take_turns: false,
         };
@@ -262,14 +250,8 @@ impl DualArmEnv {
         let moving = self.config.scenario == Scenario::MovingTarget
             || (share > 0.0 && self.rng.random_bool(share));
         let task = if moving && self.config.scenario != Scenario::MovingTarget {
-            let sampler = TaskSampler {
-                scenario: Scenario::MovingTarget,
-                ..self.sampler.clone()
-            };
-            sampler.sample(&self.robot, range, &mut self.rng)?
-        } else if let Some(cell) = &self.cell {
-            // The env's own cell: the sampler would rebuild it every round.
-            cell.sample(&mut self.rng)
+            self.sampler
+                .sample_moving_target(&self.robot, range, &mut self.rng)?
         } else {
             self.sampler.sample(&self.robot, range, &mut self.rng)?
         };

@@ -2,6 +2,8 @@
 //! ([`TargetPath`]), the pick-place cell's stages ([`PickPlaceRound`]), and a deployed planner's
 //! measured state with its given targets.
 
+use std::sync::Arc;
+
 use super::{DualArmEnv, EnvError, MeasuredArm, index};
 use crate::curriculum::Curriculum;
 use crate::moving_target::TargetPath;
@@ -44,8 +46,8 @@ impl DualArmEnv {
     }
 
     /// The `pick-place` scenario's cell (`None` in other scenarios).
-    pub fn pick_place_cell(&self) -> Option<&PickPlaceCell> {
-        self.cell.as_deref()
+    pub fn pick_place_cell(&self) -> Option<&Arc<PickPlaceCell>> {
+        self.sampler.pick_place_cell()
     }
 
     /// The pick-place round's progress (`None` outside a pick-place round).
@@ -63,11 +65,11 @@ impl DualArmEnv {
     /// A pick-place round for `task` where the scenario has a cell and the task is one of its
     /// pick pairs; an arm waiting for its turn holds at its start, reached.
     pub(super) fn begin_pick_place(&mut self, task: &Task) {
-        self.pick_place = self.cell.as_ref().and_then(|cell| {
+        self.pick_place = self.sampler.pick_place_cell().and_then(|cell| {
             let picks = cell.picks_of(task)?;
             Some(PickPlaceRound::new(cell, picks, self.take_turns))
         });
-        let (Some(round), Some(cell)) = (&self.pick_place, &self.cell) else {
+        let (Some(round), Some(cell)) = (&self.pick_place, self.sampler.pick_place_cell()) else {
             return;
         };
         for side in ArmSide::BOTH {
@@ -83,7 +85,8 @@ impl DualArmEnv {
     /// A pick-place round's stages after the cycle: reached poses give way to the next, dwells
     /// count down. Returns which arms completed their cycle in it (`None` outside pick-place).
     pub(super) fn advance_pick_place(&mut self) -> Option<[bool; 2]> {
-        let (Some(round), Some(cell)) = (&mut self.pick_place, &self.cell) else {
+        let (Some(round), Some(cell)) = (&mut self.pick_place, self.sampler.pick_place_cell())
+        else {
             return None;
         };
         let before = round.stage;

@@ -24,7 +24,7 @@ pub fn scenario_seed(seed: u64, scenario: Scenario) -> u64 {
     env_seed(seed, 1_000_000 + k)
 }
 
-/// `n` tasks of `sampler.scenario` at S = `range`; task i comes from its own RNG seeded from
+/// `n` tasks of `sampler.scenario()` at S = `range`; task i comes from its own RNG seeded from
 /// (`seed`, scenario, i).
 pub fn sample_tasks(
     robot: &DualArmRobot,
@@ -33,20 +33,15 @@ pub fn sample_tasks(
     n: usize,
     seed: u64,
 ) -> Result<Vec<Task>, TaskError> {
-    let base = scenario_seed(seed, sampler.scenario);
-    // The pick-place cell (IK over every pose) is built once, not per task.
-    let cell = match sampler.scenario {
-        Scenario::PickPlace => Some(sampler.pick_place_cell(robot)?),
-        _ => None,
-    };
+    let base = scenario_seed(seed, sampler.scenario());
     (0..n)
         .into_par_iter()
         .map(|i| {
-            let mut rng = ChaCha8Rng::seed_from_u64(env_seed(base, i));
-            match &cell {
-                Some(cell) => Ok(cell.sample(&mut rng)),
-                None => sampler.sample(robot, range, &mut rng),
-            }
+            sampler.sample(
+                robot,
+                range,
+                &mut ChaCha8Rng::seed_from_u64(env_seed(base, i)),
+            )
         })
         .collect()
 }
