@@ -171,6 +171,7 @@ fn the_shipped_table_8_runs_are_one_row_each_and_re_evaluate_on_a_fresh_clone() 
         root.join("ablation-no-rlim"),
         root.join("ablation-no-jinfo"),
         root.join("ablation-no-thetatar"),
+        root.join("ablation-no-quatrev"),
     ];
     let table = table8(&runs, TASKS, 0, &fresh_dir("shipped")).unwrap();
     let rows: Vec<(Table8Row, usize)> = table.lines.iter().map(|l| (l.row, l.runs)).collect();
@@ -180,11 +181,12 @@ fn the_shipped_table_8_runs_are_one_row_each_and_re_evaluate_on_a_fresh_clone() 
             (Table8Row::NoJinfo, 1),
             (Table8Row::NoRlim, 1),
             (Table8Row::NoThetatar, 1),
+            (Table8Row::NoQuatrev, 1),
             (Table8Row::NoConstant, 1),
             (Table8Row::All, 3)
         ]
     );
     // A row's columns are those of a plain evaluation of its run on the same tasks.
     let check = fresh_dir("shipped-check");
-    assert_eq!(table.lines[3].mean, evaluated(&runs[3], &check));
+    assert_eq!(table.lines[4].mean, evaluated(&runs[3], &check));
 }
