@@ -50,15 +50,21 @@ fn a_corrupt_or_incomplete_manifest_names_the_file_and_field() {
     let (dir, bundle) = bundle_for("corrupt-manifest");
     let path = bundle.join("manifest.json");
     let text = std::fs::read_to_string(&path).unwrap();
-    // Cut in the middle at a byte, not a char boundary: the manifest holds non-ASCII text (θ),
-    // and where it falls depends on the length of the checkout's path.
-    std::fs::write(&path, &text.as_bytes()[..text.len() / 2]).unwrap();
-    let (err, msg) = load_err(&bundle);
-    assert!(matches!(err, DeployError::Manifest { .. }), "{msg}");
-    assert!(
-        msg.contains("manifest.json") && msg.contains("not valid JSON"),
-        "{msg}"
-    );
+    // Cut in the middle, and inside a multi-byte character (the manifest holds θ): both are
+    // bad JSON that names the file, not an I/O error.
+    let theta = text.find('θ').expect("the manifest holds a θ");
+    for cut in [text.len() / 2, theta + 1] {
+        std::fs::write(&path, &text.as_bytes()[..cut]).unwrap();
+        let (err, msg) = load_err(&bundle);
+        assert!(
+            matches!(err, DeployError::Manifest { .. }),
+            "cut at {cut}: {msg}"
+        );
+        assert!(
+            msg.contains("manifest.json") && msg.contains("not valid JSON"),
+            "cut at {cut}: {msg}"
+        );
+    }
 
     std::fs::write(&path, &text).unwrap();
     edit_manifest(&bundle, |v| {

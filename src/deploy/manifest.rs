@@ -178,13 +178,15 @@ impl Manifest {
     /// Reads `path`: the format and version are checked before the rest is parsed strictly, so
     /// that a manifest of another version says so rather than failing on a field.
     pub fn read(path: &Path) -> Result<Self, DeployError> {
-        let text = std::fs::read_to_string(path).map_err(super::error::io(path))?;
+        // Bytes, not a string: a file cut inside a multi-byte character is bad JSON, not an
+        // I/O error.
+        let bytes = std::fs::read(path).map_err(super::error::io(path))?;
         let bad = |field: &str, message: String| DeployError::Manifest {
             path: path.to_path_buf(),
             field: field.to_string(),
             message,
         };
-        let value: serde_json::Value = serde_json::from_str(&text)
+        let value: serde_json::Value = serde_json::from_slice(&bytes)
             .map_err(|e| bad("(file)", format!("not valid JSON: {e}")))?;
         match value.get("format").and_then(|v| v.as_str()) {
             Some(BUNDLE_FORMAT) => {}
