@@ -224,18 +224,13 @@ pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), EvalError> {
 /// the moving targets' positions cycle by cycle.
 fn pictured_task(
     robot: &DualArmRobot,
-    env: &EnvConfig,
-    scenario: Scenario,
+    sampler: &TaskSampler,
     task: &Task,
 ) -> (Task, Option<[Vec<[f64; 3]>; 2]>) {
-    // (the round was drawn from this sampler: it cannot fail now)
-    let Ok(sampler) = TaskSampler::new(robot, env, scenario) else {
-        return (*task, None);
-    };
     if let Some(cell) = sampler.pick_place_cell() {
         return pick_place_picture(cell, task);
     }
-    let Some(path) = (scenario == Scenario::MovingTarget)
+    let Some(path) = (sampler.scenario() == Scenario::MovingTarget)
         .then(|| sampler.target_path(robot, task))
         .flatten()
     else {
@@ -327,6 +322,17 @@ pub fn write_results(
     write_atomic(&dir.join("results.json"), text.as_bytes())?;
     super::plots::write_rate_chart(&dir.join("rates.png"), &results.scenarios)?;
     for s in &results.scenarios {
+        if !s
+            .records
+            .iter()
+            .flat_map(|(_, rs)| rs)
+            .any(|r| r.trajectory.is_some())
+        {
+            continue;
+        }
+        // One sampler per scenario: in pick-place it holds the cell (IK over every pose). Its
+        // tasks were drawn from the same config, so it builds.
+        let sampler = TaskSampler::new(robot, &results.env, s.scenario)?;
         for (kind, records) in &s.records {
             for r in records.iter().filter(|r| r.trajectory.is_some()) {
                 let name = format!(
@@ -335,8 +341,7 @@ pub fn write_results(
                     kind.name(),
                     r.task_index
                 );
-                let (task, moving) =
-                    pictured_task(robot, &results.env, s.scenario, &s.tasks[r.task_index]);
+                let (task, moving) = pictured_task(robot, &sampler, &s.tasks[r.task_index]);
                 super::plots::write_trajectory_picture(
                     &dir.join(name),
                     robot,
