@@ -400,6 +400,9 @@ pub struct PickPlaceConfig {
     pub dwell_s: f64,
     /// The round's time limit (default: 12 s).
     pub time_limit_s: f64,
+    /// Share of the rounds of other scenarios (training) that are pick-place rounds of this
+    /// cell instead (default: 0); with `moving_target.share`, the two shares sum to at most 1.
+    pub share: f64,
 }
 
 impl Default for PickPlaceConfig {
@@ -411,6 +414,7 @@ impl Default for PickPlaceConfig {
             approach_height_m: 0.10,
             dwell_s: 0.3,
             time_limit_s: 12.0,
+            share: 0.0,
         }
     }
 }
@@ -630,6 +634,12 @@ impl EnvConfig {
         positive("pick_place.approach_height_m", p.approach_height_m)?;
         positive("pick_place.dwell_s", p.dwell_s)?;
         positive("pick_place.time_limit_s", p.time_limit_s)?;
+        check(
+            (0.0..=1.0).contains(&p.share) && p.share + m.share <= 1.0,
+            "pick_place.share",
+            p.share,
+            "must be in [0, 1] and sum with moving_target.share to at most 1",
+        )?;
         check(self.num_envs >= 1, "num_envs", self.num_envs, "must be ≥ 1")?;
         if let Some(ranges) = &self.task_joint_ranges_deg {
             check(

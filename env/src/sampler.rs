@@ -42,6 +42,9 @@ pub enum TaskError {
         /// Draws tried.
         draws: usize,
     },
+    /// A pick-place round was asked of a sampler built without the cell.
+    #[error("no pick-place cell: the scenario is not pick-place and env.pick_place.share is 0")]
+    NoCell,
     /// The pick-and-place cell cannot be built for this robot (names the pose and the arm).
     #[error(transparent)]
     Cell(#[from] CellError),
@@ -62,27 +65,30 @@ pub struct TaskSampler {
     moving_target: MovingTargetConfig,
     /// The control cycle (s), the moving targets' time step.
     cycle_s: f64,
-    /// The `pick-place` cell (IK over every pose, so built once): `Some` exactly in `pick-place`.
+    /// The `pick-place` cell (IK over every pose, so built once): `Some` in `pick-place` and
+    /// where other scenarios' training draws a share of pick-place rounds (`pick_place.share`).
     cell: Option<Arc<PickPlaceCell>>,
 }
 
 impl TaskSampler {
-    /// The sampler `env` describes, for `scenario`; in `pick-place`, with its cell (an error
-    /// names `env.pick_place` and the pose where the cell does not fit the robot).
+    /// The sampler `env` describes, for `scenario`; in `pick-place`, or with a positive
+    /// `pick_place.share`, with its cell (an error names `env.pick_place` and the pose where the
+    /// cell does not fit the robot).
     pub fn new(
         robot: &DualArmRobot,
         env: &EnvConfig,
         scenario: Scenario,
     ) -> Result<Self, TaskError> {
         let limits_m = env.collision_limits.as_array();
-        let cell = match scenario {
-            Scenario::PickPlace => Some(Arc::new(PickPlaceCell::new(
+        let cell = if scenario == Scenario::PickPlace || env.pick_place.share > 0.0 {
+            Some(Arc::new(PickPlaceCell::new(
                 robot,
                 &env.pick_place,
                 &limits_m,
                 env.cycle_s,
-            )?)),
-            _ => None,
+            )?))
+        } else {
+            None
         };
         Ok(Self {
             scenario,
@@ -100,7 +106,8 @@ impl TaskSampler {
         self.scenario
     }
 
-    /// The `pick-place` cell this sampler draws from (`None` in other scenarios).
+    /// The `pick-place` cell this sampler draws from (`None` in other scenarios unless
+    /// `pick_place.share` > 0).
     pub fn pick_place_cell(&self) -> Option<&Arc<PickPlaceCell>> {
         self.cell.as_ref()
     }
@@ -214,10 +221,10 @@ impl TaskSampler {
         range: f64,
         rng: &mut impl Rng,
     ) -> Result<Task, TaskError> {
-        match (&self.cell, self.scenario) {
-            (Some(cell), _) => return Ok(cell.sample(rng)),
-            (None, Scenario::MovingTarget) => {}
-            (None, _) => return self.sample_static(robot, range, rng),
+        match self.scenario {
+            Scenario::PickPlace => return self.sample_pick_place(rng),
+            Scenario::MovingTarget => {}
+            _ => return self.sample_static(robot, range, rng),
         }
         for _ in 0..MAX_DRAWS {
             let task = self.sample_static(robot, range, rng)?;
@@ -243,6 +250,18 @@ impl TaskSampler {
             ..self.clone()
         };
         moving.sample(robot, range, rng)
+    }
+
+    /// A `pick-place` round's task drawn from this sampler's cell whatever its scenario: the
+    /// share of pick-place rounds in training (`env.pick_place.share`).
+    ///
+    /// # Errors
+    /// [`TaskError::NoCell`] where the sampler has no cell (neither `pick-place` nor a share).
+    pub fn sample_pick_place(&self, rng: &mut impl Rng) -> Result<Task, TaskError> {
+        self.cell
+            .as_ref()
+            .map(|cell| cell.sample(rng))
+            .ok_or(TaskError::NoCell)
     }
 
     fn sample_static(

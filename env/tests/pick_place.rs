@@ -382,3 +382,75 @@ fn an_unreachable_cell_is_refused_naming_the_table() {
         "{text}"
     );
 }
+
+#[test]
+fn a_share_of_training_rounds_are_the_cells_rounds_and_only_they() {
+    let (pick, robot) = shipped();
+    let mut config = EnvConfig {
+        scenario: Scenario::CollisionProne,
+        ..pick
+    };
+    config.pick_place.share = 0.3;
+    config.moving_target.share = 0.4;
+    config.validate().unwrap();
+    let cell = cell(&config, &robot);
+    let pairs: Vec<_> = (0..3)
+        .flat_map(|r| (0..3).filter(move |&l| l != r).map(move |l| (r, l)))
+        .collect();
+    let mut env = DualArmEnv::new(Arc::clone(&robot), &config, 3, 1.0).unwrap();
+    let (mut picking, mut moving) = (0, 0);
+    for _ in 0..300 {
+        env.reset(1.0).unwrap();
+        let round = env.pick_place_round();
+        assert!(round.is_none() || env.moving_cycles().is_none());
+        if let Some(round) = round {
+            picking += 1;
+            // The cell's own task, with its round's time limit.
+            let [r, l] = round.picks;
+            assert!(pairs.contains(&(r, l)));
+            assert_eq!(
+                env.joints(ArmSide::Right),
+                &cell.task(r, l).right.start_joints
+            );
+            assert_eq!(env.round_cycles(), 1500);
+        } else {
+            moving += usize::from(env.moving_cycles().is_some());
+            if env.moving_cycles().is_none() {
+                assert_eq!(env.round_cycles(), config.max_steps);
+            }
+        }
+    }
+    // Binomial(300, 0.3): 90 ± 8, (300, 0.4): 120 ± 8.5; outside ±30 is a broken share.
+    assert!((60..=120).contains(&picking), "{picking} of 300");
+    assert!((90..=150).contains(&moving), "{moving} of 300");
+
+    // Without the share no round of another scenario is one, and its sampler has no cell.
+    config.pick_place.share = 0.0;
+    let mut env = DualArmEnv::new(Arc::clone(&robot), &config, 3, 1.0).unwrap();
+    assert!(env.pick_place_cell().is_none());
+    for _ in 0..50 {
+        env.reset(1.0).unwrap();
+        assert!(env.pick_place_round().is_none());
+    }
+    // Evaluation's rounds follow the scenario, not the share.
+    config.pick_place.share = 1.0;
+    config.moving_target.share = 0.0;
+    let mut env = DualArmEnv::new(Arc::clone(&robot), &config, 3, 1.0).unwrap();
+    let sampler = TaskSampler::new(&robot, &config, Scenario::CollisionProne).unwrap();
+    let tasks = sample_tasks(&robot, &sampler, 1.0, 5, 0).unwrap();
+    for task in tasks {
+        env.start_round(task);
+        assert!(env.pick_place_round().is_none());
+    }
+    env.start_round(cell.task(0, 1));
+    assert!(
+        env.pick_place_round().is_none(),
+        "not a pick-place scenario"
+    );
+    env.reset(1.0).unwrap();
+    assert!(env.pick_place_round().is_some(), "share 1");
+
+    config.moving_target.share = 0.2;
+    let err = config.validate().unwrap_err().to_string();
+    assert!(err.contains("pick_place.share"), "{err}");
+}

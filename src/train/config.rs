@@ -135,7 +135,7 @@ impl TrainConfig {
         let scenario = self.env.scenario;
         if matches!(scenario, Scenario::MovingTarget | Scenario::PickPlace) {
             // Evaluation scenarios: their rounds are not the paper's training distribution
-            // (moving targets train through `env.moving_target.share` instead).
+            // (they train through `env.moving_target.share` and `env.pick_place.share` instead).
             return Err(format!(
                 "env.scenario = \"{0}\": an evaluation scenario (evaluate --scenario {0}); training on it is not supported",
                 scenario.name()

@@ -243,29 +243,45 @@ impl DualArmEnv {
         self.rng = rng;
     }
 
-    /// Starts a new round with a task sampled at S = `range`; with `moving_target.share` > 0,
-    /// that share of the rounds are moving-target rounds.
+    /// Starts a new round with a task sampled at S = `range`; with `moving_target.share` or
+    /// `pick_place.share` > 0, those shares of the rounds are moving-target or pick-place rounds.
     pub fn reset(&mut self, range: f64) -> Result<(), EnvError> {
-        let share = self.config.moving_target.share;
-        let moving = self.config.scenario == Scenario::MovingTarget
-            || (share > 0.0 && self.rng.random_bool(share));
-        let task = if moving && self.config.scenario != Scenario::MovingTarget {
+        let scenario = self.config.scenario;
+        let moving_share = self.config.moving_target.share;
+        let moving = scenario == Scenario::MovingTarget
+            || (moving_share > 0.0 && self.rng.random_bool(moving_share));
+        // Drawn among the rounds that are not moving, so that its share is of all rounds.
+        let pick_share = self.config.pick_place.share;
+        let pick_place = !moving
+            && (scenario == Scenario::PickPlace
+                || (pick_share > 0.0
+                    && self
+                        .rng
+                        .random_bool((pick_share / (1.0 - moving_share)).min(1.0))));
+        let task = if moving && scenario != Scenario::MovingTarget {
             self.sampler
                 .sample_moving_target(&self.robot, range, &mut self.rng)?
+        } else if pick_place && scenario != Scenario::PickPlace {
+            self.sampler.sample_pick_place(&mut self.rng)?
         } else {
             self.sampler.sample(&self.robot, range, &mut self.rng)?
         };
-        self.begin_round(task, moving);
+        self.begin_round(task, moving, pick_place);
         Ok(())
     }
 
     /// Starts a new round with the given task (evaluation). In the `moving-target` scenario each
     /// target starts at its arm's start pose and moves along the task's [`TargetPath`].
     pub fn start_round(&mut self, task: Task) {
-        self.begin_round(task, self.config.scenario == Scenario::MovingTarget);
+        let scenario = self.config.scenario;
+        self.begin_round(
+            task,
+            scenario == Scenario::MovingTarget,
+            scenario == Scenario::PickPlace,
+        );
     }
 
-    fn begin_round(&mut self, task: Task, moving: bool) {
+    fn begin_round(&mut self, task: Task, moving: bool, pick_place: bool) {
         self.arms = ArmState::of_task(&self.robot, &task);
         self.round_task = task;
         self.target_path = moving
@@ -278,7 +294,10 @@ impl DualArmEnv {
             }
             self.move_targets(0);
         }
-        self.begin_pick_place(&task);
+        self.pick_place = None;
+        if pick_place {
+            self.begin_pick_place(&task);
+        }
         if let Some(world) = &mut self.world {
             world.set_joints(&task.right.start_joints, &task.left.start_joints);
         }

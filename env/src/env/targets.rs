@@ -45,7 +45,7 @@ impl DualArmEnv {
         }
     }
 
-    /// The `pick-place` scenario's cell (`None` in other scenarios).
+    /// The pick-place cell (`None` in other scenarios unless `pick_place.share` > 0).
     pub fn pick_place_cell(&self) -> Option<&Arc<PickPlaceCell>> {
         self.sampler.pick_place_cell()
     }
@@ -62,7 +62,7 @@ impl DualArmEnv {
         self.take_turns = take_turns;
     }
 
-    /// A pick-place round for `task` where the scenario has a cell and the task is one of its
+    /// A pick-place round for `task` where the sampler has a cell and the task is one of its
     /// pick pairs; an arm waiting for its turn holds at its start, reached.
     pub(super) fn begin_pick_place(&mut self, task: &Task) {
         self.pick_place = self.sampler.pick_place_cell().and_then(|cell| {
