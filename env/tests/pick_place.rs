@@ -450,6 +450,35 @@ fn a_share_of_training_rounds_are_the_cells_rounds_and_only_they() {
     env.reset(1.0).unwrap();
     assert!(env.pick_place_round().is_some(), "share 1");
 
+    // A share round in the middle resumes exactly from a snapshot (through serde, as a
+    // checkpoint stores it).
+    let actions = |k: usize| {
+        let a = ((k as f32) * 0.37).sin();
+        [
+            [a, -a, 0.5, 0.0, 0.1, -0.1, 0.0, a],
+            [-a, a, 0.2, 0.1, 0.0, 0.0, -0.1, 0.0],
+        ]
+    };
+    let curriculum = Curriculum::final_values(config.curriculum);
+    for k in 0..150 {
+        env.step(&actions(k), &curriculum).unwrap();
+    }
+    let text = serde_json::to_string(&env.snapshot()).unwrap();
+    let mut resumed = DualArmEnv::new(Arc::clone(&robot), &config, 99, 1.0).unwrap();
+    resumed.restore(&serde_json::from_str(&text).unwrap());
+    assert_eq!(resumed.pick_place_round(), env.pick_place_round());
+    for k in 150..450 {
+        let (a, b) = (
+            env.step(&actions(k), &curriculum),
+            resumed.step(&actions(k), &curriculum),
+        );
+        match (a, b) {
+            (Ok(a), Ok(b)) => assert_eq!(format!("{a:?}"), format!("{b:?}"), "cycle {k}"),
+            (Err(_), Err(_)) => break,
+            (a, b) => panic!("cycle {k}: {a:?} vs {b:?}"),
+        }
+    }
+
     config.moving_target.share = 0.2;
     let err = config.validate().unwrap_err().to_string();
     assert!(err.contains("pick_place.share"), "{err}");
