@@ -227,10 +227,7 @@ fn pictured_task(
     sampler: &TaskSampler,
     task: &Task,
 ) -> (Task, Option<[Vec<[f64; 3]>; 2]>) {
-    if let Some(cell) = sampler
-        .pick_place_cell()
-        .filter(|_| sampler.scenario() == Scenario::PickPlace)
-    {
+    if let (Scenario::PickPlace, Some(cell)) = (sampler.scenario(), sampler.pick_place_cell()) {
         return pick_place_picture(cell, task);
     }
     let Some(path) = (sampler.scenario() == Scenario::MovingTarget)

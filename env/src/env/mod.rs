@@ -261,7 +261,7 @@ impl DualArmEnv {
         let task = if moving && scenario != Scenario::MovingTarget {
             self.sampler
                 .sample_moving_target(&self.robot, range, &mut self.rng)?
-        } else if pick_place && scenario != Scenario::PickPlace {
+        } else if pick_place {
             self.sampler.sample_pick_place(&mut self.rng)?
         } else {
             self.sampler.sample(&self.robot, range, &mut self.rng)?
