@@ -7,7 +7,9 @@ use std::sync::Arc;
 use dual_arm_env::DualArmRobot;
 use dual_arm_env::config::{EnvConfig, Scenario};
 use dual_arm_env::env::Events;
-use dual_arm_env::planners::{ArmEvents, EpisodeRecord, EventCycles};
+use dual_arm_env::planners::{
+    ArmEvents, DEADLOCK_CYCLES, EpisodeRecord, EventCycles, PickPlaceStats,
+};
 use dual_arm_sac::evaluate::{
     EvalError, EvalOptions, PlannerKind, PlannerSummary, TaskListSpec, evaluate, evaluate_scenario,
 };
@@ -81,6 +83,92 @@ fn rates_and_means_of_hand_made_records() {
     assert_eq!(
         (empty.mean_time_to_target_s, empty.mean_path_length_m),
         (None, None)
+    );
+}
+
+/// A pick-place round's record: `done_s` per arm, `both_waiting_cycles` the longest joint wait.
+fn round(
+    picks: [usize; 2],
+    conflicting: bool,
+    done_s: [Option<f64>; 2],
+    collided: bool,
+    both_waiting_cycles: u32,
+) -> EpisodeRecord {
+    let events = Events {
+        self_collision: collided,
+        ..Events::default()
+    };
+    let mut r = record(
+        done_s.iter().all(Option::is_some),
+        events,
+        None,
+        [0.0; 2],
+        true,
+    );
+    r.pick_place = Some(PickPlaceStats {
+        picks,
+        conflicting,
+        done_s,
+        wait_s: [0.5, 1.5],
+        waits: [1, 0],
+        both_waiting_cycles,
+    });
+    r
+}
+
+#[test]
+fn pick_place_rates_overall_and_per_pair_of_hand_made_rounds() {
+    let deadlocked = DEADLOCK_CYCLES;
+    let records = [
+        round([1, 0], true, [Some(3.0), Some(6.0)], false, 0),
+        round([0, 1], false, [Some(2.0), Some(2.5)], false, 0),
+        round([1, 0], true, [Some(4.0), None], true, deadlocked),
+        round([0, 1], false, [Some(2.0), Some(3.5)], false, deadlocked - 1),
+        round([2, 1], true, [None, None], true, deadlocked),
+        // Not a pick-place round: left out of the cell's rates.
+        record(true, Events::default(), Some(1.0), [1.0, 1.0], true),
+    ];
+    let pp = PlannerSummary::from_records("x", &records)
+        .pick_place
+        .expect("pick-place rounds");
+    // By hand: cycles 2 + 2 + 1 + 2 + 0 = 7 of 10; conflicting rounds #1, #3, #5: 3 of 6 cycles.
+    assert_eq!(pp.cycles_completed_pct, 70.0);
+    assert_eq!(
+        (pp.conflicting_rounds, pp.conflicting_completed_pct),
+        (3, 50.0)
+    );
+    assert_eq!((pp.collision_free_pct, pp.deadlocks), (60.0, 2));
+    // Times of the 7 complete cycles: 3 6 2 2.5 4 2 3.5 → mean 23 / 7.
+    assert!((pp.cycle_time_mean_s - 23.0 / 7.0).abs() < 1e-6);
+    assert!((pp.wait_s_per_round - 2.0).abs() < 1e-12);
+    // Per pair, ordered by [right, left]: (a, b), (b, a), (c, b).
+    let pairs: Vec<_> = pp
+        .pairs
+        .iter()
+        .map(|p| {
+            (
+                p.picks,
+                p.conflicting,
+                p.rounds,
+                p.cycles_completed_pct,
+                p.collision_free_pct,
+                p.deadlocks,
+                p.cycle_time_mean_s,
+            )
+        })
+        .collect();
+    assert_eq!(
+        pairs,
+        [
+            ([0, 1], false, 2, 100.0, 100.0, 0, [Some(2.0), Some(3.0)]),
+            ([1, 0], true, 2, 75.0, 50.0, 1, [Some(3.5), Some(6.0)]),
+            ([2, 1], true, 1, 0.0, 0.0, 1, [None, None]),
+        ]
+    );
+    assert!(
+        PlannerSummary::from_records("x", &records[5..])
+            .pick_place
+            .is_none()
     );
 }
 

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use dual_arm_env::DualArmRobot;
 use dual_arm_env::config::{EnvConfig, Scenario};
-use dual_arm_env::pick_place::{PickPlaceCell, Stage};
+use dual_arm_env::pick_place::{PICK_NAMES, PickPlaceCell, Stage};
 use dual_arm_env::planners::EpisodeRecord;
 use dual_arm_env::robot::ArmSide;
 use dual_arm_env::sampler::TaskSampler;
@@ -60,6 +60,35 @@ fn pick_place_table(md: &mut String, s: &ScenarioResults, env: &EnvConfig) {
             r.replans,
             r.deadline_misses,
         );
+    }
+    md.push('\n');
+    pick_pair_table(md, s);
+}
+
+/// The pick-place outcomes per pair of picks: the cell is the same in every round but for the
+/// pair, so this is what the rounds are made of.
+fn pick_pair_table(md: &mut String, s: &ScenarioResults) {
+    md.push_str("| Per pair of picks (right / left) | Crossing | Rounds | Cycles completed | Rounds free of self-collision | Deadlocks | Cycle time right / left (s) |\n");
+    md.push_str("|---|---|---|---|---|---|---|\n");
+    let time = |t: Option<f64>| t.map_or_else(|| "–".to_string(), |t| format!("{t:.2}"));
+    for ((kind, _), m) in s.records.iter().zip(&s.summaries) {
+        let Some(pp) = &m.pick_place else { continue };
+        for pair in &pp.pairs {
+            let _ = writeln!(
+                md,
+                "| {}: {} / {} | {} | {} | {:.1}% | {:.1}% | {} | {} / {} |",
+                row_name(*kind, s.scenario),
+                PICK_NAMES[pair.picks[0]],
+                PICK_NAMES[pair.picks[1]],
+                if pair.conflicting { "yes" } else { "no" },
+                pair.rounds,
+                pair.cycles_completed_pct,
+                pair.collision_free_pct,
+                pair.deadlocks,
+                time(pair.cycle_time_mean_s[0]),
+                time(pair.cycle_time_mean_s[1]),
+            );
+        }
     }
     md.push('\n');
 }

@@ -51,7 +51,7 @@ pub struct PlannerSummary {
 }
 
 /// A planner in the pick-place cell, over its rounds (two arm cycles per round).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PickPlaceSummary {
     /// Arms' pick-and-place cycles complete within the time limit (%).
     pub cycles_completed_pct: f64,
@@ -71,6 +71,70 @@ pub struct PickPlaceSummary {
     pub waits_per_round: f64,
     /// Time waited per round, both arms (s).
     pub wait_s_per_round: f64,
+    /// The same per pair of picks drawn, in the order [right, left] = (a, b), (a, c), …: the
+    /// cell is the same in every round but for the pair, so a deterministic planner's rounds of
+    /// one pair are one outcome repeated.
+    #[serde(default)]
+    pub pairs: Vec<PickPairSummary>,
+}
+
+/// A planner's rounds of one pair of picks.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PickPairSummary {
+    /// The picks [right, left] (0 = a, 1 = b, 2 = c).
+    pub picks: [usize; 2],
+    /// The picks conflict.
+    pub conflicting: bool,
+    /// Rounds that drew this pair.
+    pub rounds: usize,
+    /// Arms' cycles complete (%).
+    pub cycles_completed_pct: f64,
+    /// Rounds without any self-collision event (%).
+    pub collision_free_pct: f64,
+    /// Rounds with a deadlock.
+    pub deadlocks: usize,
+    /// Mean time of each arm's complete cycles [right, left] (s); `None` where none was.
+    pub cycle_time_mean_s: [Option<f64>; 2],
+}
+
+impl PickPairSummary {
+    /// Per pair of picks drawn, pairs in the order of `picks`.
+    fn of(rounds: &[(&EpisodeRecord, &PickPlaceStats)]) -> Vec<Self> {
+        let mut pairs: Vec<[usize; 2]> = rounds.iter().map(|(_, p)| p.picks).collect();
+        pairs.sort_unstable();
+        pairs.dedup();
+        pairs
+            .into_iter()
+            .map(|picks| {
+                let of_pair: Vec<_> = rounds.iter().filter(|(_, p)| p.picks == picks).collect();
+                let n = of_pair.len();
+                let arm_time = |arm: usize| mean(of_pair.iter().filter_map(|(_, p)| p.done_s[arm]));
+                Self {
+                    picks,
+                    conflicting: of_pair.iter().any(|(_, p)| p.conflicting),
+                    rounds: n,
+                    cycles_completed_pct: pct(
+                        of_pair.iter().map(|(_, p)| done_cycles(p)).sum(),
+                        2 * n,
+                    ),
+                    collision_free_pct: pct(
+                        of_pair
+                            .iter()
+                            .filter(|(r, _)| !r.events.self_collision)
+                            .count(),
+                        n,
+                    ),
+                    deadlocks: of_pair.iter().filter(|(_, p)| p.deadlock()).count(),
+                    cycle_time_mean_s: [arm_time(0), arm_time(1)],
+                }
+            })
+            .collect()
+    }
+}
+
+/// An arm's cycles complete in a round (0–2).
+fn done_cycles(p: &PickPlaceStats) -> usize {
+    p.done_s.iter().filter(|d| d.is_some()).count()
 }
 
 impl PickPlaceSummary {
@@ -84,7 +148,6 @@ impl PickPlaceSummary {
             return None;
         }
         let n = rounds.len();
-        let done = |p: &PickPlaceStats| p.done_s.iter().filter(|d| d.is_some()).count();
         let conflicting: Vec<_> = rounds.iter().filter(|(_, p)| p.conflicting).collect();
         let times: Vec<f32> = rounds
             .iter()
@@ -92,10 +155,10 @@ impl PickPlaceSummary {
             .collect();
         let (cycle_time_mean_s, cycle_time_p95_s) = mean_and_p95(&times).unwrap_or((0.0, 0.0));
         Some(Self {
-            cycles_completed_pct: pct(rounds.iter().map(|(_, p)| done(p)).sum(), 2 * n),
+            cycles_completed_pct: pct(rounds.iter().map(|(_, p)| done_cycles(p)).sum(), 2 * n),
             conflicting_rounds: conflicting.len(),
             conflicting_completed_pct: pct(
-                conflicting.iter().map(|(_, p)| done(p)).sum(),
+                conflicting.iter().map(|(_, p)| done_cycles(p)).sum(),
                 2 * conflicting.len(),
             ),
             cycle_time_mean_s,
@@ -116,6 +179,7 @@ impl PickPlaceSummary {
             .unwrap_or(0.0),
             wait_s_per_round: mean(rounds.iter().map(|(_, p)| p.wait_s[0] + p.wait_s[1]))
                 .unwrap_or(0.0),
+            pairs: PickPairSummary::of(&rounds),
         })
     }
 }
