@@ -170,6 +170,7 @@ fn the_shipped_table_8_runs_are_one_row_each_and_re_evaluate_on_a_fresh_clone() 
         root.join("ablation-no-constant"),
         root.join("ablation-no-rlim"),
         root.join("ablation-no-jinfo"),
+        root.join("ablation-no-jinfo-seed1"),
         root.join("ablation-no-thetatar"),
         root.join("ablation-no-thetatar-seed1"),
         root.join("ablation-no-quatrev"),
@@ -180,7 +181,7 @@ fn the_shipped_table_8_runs_are_one_row_each_and_re_evaluate_on_a_fresh_clone() 
     assert_eq!(
         rows,
         [
-            (Table8Row::NoJinfo, 1),
+            (Table8Row::NoJinfo, 2),
             (Table8Row::NoRlim, 1),
             (Table8Row::NoThetatar, 2),
             (Table8Row::NoQuatrev, 2),
