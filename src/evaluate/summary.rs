@@ -99,32 +99,27 @@ pub struct PickPairSummary {
 
 impl PickPairSummary {
     /// Per pair of picks drawn, pairs in the order of `picks`.
-    fn of(rounds: &[(&EpisodeRecord, &PickPlaceStats)]) -> Vec<Self> {
+    fn of(rounds: &[Round]) -> Vec<Self> {
         let mut pairs: Vec<[usize; 2]> = rounds.iter().map(|(_, p)| p.picks).collect();
         pairs.sort_unstable();
         pairs.dedup();
         pairs
             .into_iter()
             .map(|picks| {
-                let of_pair: Vec<_> = rounds.iter().filter(|(_, p)| p.picks == picks).collect();
+                let of_pair: Vec<Round> = rounds
+                    .iter()
+                    .filter(|(_, p)| p.picks == picks)
+                    .copied()
+                    .collect();
                 let n = of_pair.len();
                 let arm_time = |arm: usize| mean(of_pair.iter().filter_map(|(_, p)| p.done_s[arm]));
                 Self {
                     picks,
                     conflicting: of_pair.iter().any(|(_, p)| p.conflicting),
                     rounds: n,
-                    cycles_completed_pct: pct(
-                        of_pair.iter().map(|(_, p)| done_cycles(p)).sum(),
-                        2 * n,
-                    ),
-                    collision_free_pct: pct(
-                        of_pair
-                            .iter()
-                            .filter(|(r, _)| !r.events.self_collision)
-                            .count(),
-                        n,
-                    ),
-                    deadlocks: of_pair.iter().filter(|(_, p)| p.deadlock()).count(),
+                    cycles_completed_pct: cycles_completed_pct(&of_pair),
+                    collision_free_pct: collision_free_pct(&of_pair),
+                    deadlocks: deadlocks(&of_pair),
                     cycle_time_mean_s: [arm_time(0), arm_time(1)],
                 }
             })
@@ -132,45 +127,60 @@ impl PickPairSummary {
     }
 }
 
-/// An arm's cycles complete in a round (0–2).
-fn done_cycles(p: &PickPlaceStats) -> usize {
-    p.done_s.iter().filter(|d| d.is_some()).count()
+/// A pick-place round: its record and the cell's statistics.
+type Round<'a> = (&'a EpisodeRecord, &'a PickPlaceStats);
+
+/// Of the rounds' arm cycles, those complete (%).
+fn cycles_completed_pct(rounds: &[Round]) -> f64 {
+    let done: usize = rounds
+        .iter()
+        .map(|(_, p)| p.done_s.iter().filter(|d| d.is_some()).count())
+        .sum();
+    pct(done, 2 * rounds.len())
+}
+
+/// Rounds without any self-collision event (%).
+fn collision_free_pct(rounds: &[Round]) -> f64 {
+    let free = rounds
+        .iter()
+        .filter(|(r, _)| !r.events.self_collision)
+        .count();
+    pct(free, rounds.len())
+}
+
+/// Rounds with a deadlock.
+fn deadlocks(rounds: &[Round]) -> usize {
+    rounds.iter().filter(|(_, p)| p.deadlock()).count()
 }
 
 impl PickPlaceSummary {
     /// Over the records of pick-place rounds (`None` if none is one).
     fn of(records: &[EpisodeRecord]) -> Option<Self> {
-        let rounds: Vec<(&EpisodeRecord, &PickPlaceStats)> = records
+        let rounds: Vec<Round> = records
             .iter()
             .filter_map(|r| Some((r, r.pick_place.as_ref()?)))
             .collect();
         if rounds.is_empty() {
             return None;
         }
-        let n = rounds.len();
-        let conflicting: Vec<_> = rounds.iter().filter(|(_, p)| p.conflicting).collect();
+        let conflicting: Vec<Round> = rounds
+            .iter()
+            .filter(|(_, p)| p.conflicting)
+            .copied()
+            .collect();
         let times: Vec<f32> = rounds
             .iter()
             .flat_map(|(_, p)| p.done_s.iter().flatten().map(|&t| t as f32))
             .collect();
         let (cycle_time_mean_s, cycle_time_p95_s) = mean_and_p95(&times).unwrap_or((0.0, 0.0));
         Some(Self {
-            cycles_completed_pct: pct(rounds.iter().map(|(_, p)| done_cycles(p)).sum(), 2 * n),
+            cycles_completed_pct: cycles_completed_pct(&rounds),
             conflicting_rounds: conflicting.len(),
-            conflicting_completed_pct: pct(
-                conflicting.iter().map(|(_, p)| done_cycles(p)).sum(),
-                2 * conflicting.len(),
-            ),
+            conflicting_completed_pct: cycles_completed_pct(&conflicting),
             cycle_time_mean_s,
             cycle_time_p95_s,
-            collision_free_pct: pct(
-                rounds
-                    .iter()
-                    .filter(|(r, _)| !r.events.self_collision)
-                    .count(),
-                n,
-            ),
-            deadlocks: rounds.iter().filter(|(_, p)| p.deadlock()).count(),
+            collision_free_pct: collision_free_pct(&rounds),
+            deadlocks: deadlocks(&rounds),
             waits_per_round: mean(
                 rounds
                     .iter()
