@@ -175,6 +175,7 @@ fn the_shipped_table_8_runs_are_one_row_each_and_re_evaluate_on_a_fresh_clone() 
         root.join("ablation-no-thetatar-seed1"),
         root.join("ablation-no-quatrev"),
         root.join("ablation-no-quatrev-seed1"),
+        root.join("ablation-no-quatrev-seed2"),
     ];
     let table = table8(&runs, TASKS, 0, &fresh_dir("shipped")).unwrap();
     let rows: Vec<(Table8Row, usize)> = table.lines.iter().map(|l| (l.row, l.runs)).collect();
@@ -184,7 +185,7 @@ fn the_shipped_table_8_runs_are_one_row_each_and_re_evaluate_on_a_fresh_clone() 
             (Table8Row::NoJinfo, 2),
             (Table8Row::NoRlim, 1),
             (Table8Row::NoThetatar, 2),
-            (Table8Row::NoQuatrev, 2),
+            (Table8Row::NoQuatrev, 3),
             (Table8Row::NoConstant, 1),
             (Table8Row::All, 3)
         ]
