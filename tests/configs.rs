@@ -27,7 +27,7 @@ fn every_file_in_configs_parses_validates_and_loads_its_robot() {
     }
     assert!(
         seen >= 8,
-        "default, paper, smoke and five ablations: saw {seen}"
+        "default, all-inputs, paper, smoke and four ablations: saw {seen}"
     );
 }
 
@@ -65,10 +65,30 @@ fn header_changes(text: &str, path: &Path) -> BTreeSet<String> {
     line.split(',').map(|k| k.trim().to_string()).collect()
 }
 
+/// The file a config's `extends = "…"` line names, beside it.
+fn base_of(text: &str, path: &Path) -> PathBuf {
+    let name = text
+        .lines()
+        .find_map(|l| l.strip_prefix("extends = \""))
+        .and_then(|rest| rest.strip_suffix('"'))
+        .unwrap_or_else(|| panic!("{}: no `extends = \"…\"` line", path.display()));
+    path.with_file_name(name)
+}
+
+/// The keys in which two resolved configs differ (sac.obs_dim follows from the observation
+/// groups and is checked on its own).
+fn differing_keys(a: &TrainConfig, b: &TrainConfig) -> BTreeSet<String> {
+    let (a, b) = (flatten(a), flatten(b));
+    let union: BTreeSet<&String> = a.keys().chain(b.keys()).collect();
+    union
+        .into_iter()
+        .filter(|k| k.as_str() != "sac.obs_dim" && a.get(*k) != b.get(*k))
+        .cloned()
+        .collect()
+}
+
 #[test]
-fn every_config_differs_from_default_toml_in_exactly_the_keys_its_header_names() {
-    let default = TrainConfig::load(&root().join("configs/default.toml")).unwrap();
-    let default_keys = flatten(&default);
+fn every_config_differs_from_the_file_it_extends_in_exactly_the_keys_its_header_names() {
     let mut ablations = 0;
     for entry in std::fs::read_dir(root().join("configs")).unwrap() {
         let path = entry.unwrap().path();
@@ -77,35 +97,39 @@ fn every_config_differs_from_default_toml_in_exactly_the_keys_its_header_names()
             continue;
         }
         let text = std::fs::read_to_string(&path).unwrap();
-        assert!(
-            text.contains("extends = \"default.toml\""),
-            "{name} extends default.toml"
-        );
+        let base_path = base_of(&text, &path);
+        let base = TrainConfig::load(&base_path).unwrap();
         let config = TrainConfig::load(&path).unwrap();
-        // sac.obs_dim follows from the observation groups (checked here, not named in headers).
         assert_eq!(
             config.sac.obs_dim,
             ObservationSpec::new(config.env.observation).dim(),
             "{name}"
         );
-        let keys = flatten(&config);
-        let union: BTreeSet<&String> = keys.keys().chain(default_keys.keys()).collect();
-        let differing: BTreeSet<String> = union
-            .into_iter()
-            .filter(|k| k.as_str() != "sac.obs_dim" && keys.get(*k) != default_keys.get(*k))
-            .cloned()
-            .collect();
+        let differing = differing_keys(&config, &base);
         assert_eq!(
             differing,
             header_changes(&text, &path),
-            "{name}: the keys that differ from default.toml (left) and those its header names (right)"
+            "{name}: the keys that differ from {} (left) and those its header names (right)",
+            base_path.display()
         );
         if name.starts_with("ablation-") {
             ablations += 1;
-            assert_eq!(differing.len(), 1, "{name} changes one key: {differing:?}");
+            assert!(
+                base_path.ends_with("all-inputs.toml") && differing.len() == 1,
+                "{name} is all-inputs.toml with one key changed: {differing:?}"
+            );
         }
     }
-    assert_eq!(ablations, 5, "Table 8's five ablations");
+    assert_eq!(
+        ablations, 4,
+        "Table 8's ablations but quat_rev's, whose row is default.toml"
+    );
+    // Table 8's quat_rev row: all-inputs.toml without quat_rev is default.toml itself.
+    let default = TrainConfig::load(&root().join("configs/default.toml")).unwrap();
+    let mut all = TrainConfig::load(&root().join("configs/all-inputs.toml")).unwrap();
+    assert!(all.env.observation.quat_rev && !default.env.observation.quat_rev);
+    all.env.observation.quat_rev = false;
+    assert!(differing_keys(&all, &default).is_empty());
 }
 
 #[test]
@@ -114,7 +138,6 @@ fn the_ablations_switch_off_the_groups_table_8_names() {
         ("no-jinfo", 42),
         ("no-rlim", 54),
         ("no-thetatar", 48),
-        ("no-quatrev", 51),
         ("no-constant", 55),
     ] {
         let c = TrainConfig::load(&root().join(format!("configs/ablation-{name}.toml"))).unwrap();
@@ -148,7 +171,8 @@ fn extends_merges_tables_key_by_key_and_a_base_role_map_stays_the_base_s() {
     assert_eq!(c.sac.policy.hidden_layers, base.sac.policy.hidden_layers);
     assert_eq!(c.train.seed, 3);
     assert!(!c.env.observation.r_lim);
-    assert_eq!(c.sac.obs_dim, 54);
+    // default.toml's 51 inputs without R_lim's one.
+    assert_eq!(c.sac.obs_dim, 50);
     assert_eq!(c.train.total_steps, base.train.total_steps);
     // A cycle is an error naming `extends`, not a stack overflow.
     let a = write(&dir, "a.toml", "extends = \"b.toml\"\n");

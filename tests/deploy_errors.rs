@@ -128,7 +128,7 @@ fn weights_that_do_not_fit_the_manifest_name_the_file_and_tensor() {
         weight: vec![0.1; d_input * d_output],
         bias: vec![0.0; d_output],
     };
-    let wrong = [layer(55, 64), layer(64, 256), layer(256, 16)];
+    let wrong = [layer(51, 64), layer(64, 256), layer(256, 16)];
     std::fs::write(
         &path,
         to_safetensors(&wrong, HashMap::new(), &path).unwrap(),
@@ -141,7 +141,7 @@ fn weights_that_do_not_fit_the_manifest_name_the_file_and_tensor() {
         "{msg}"
     );
     assert!(
-        msg.contains("[55, 64]") && msg.contains("[55, 256]"),
+        msg.contains("[51, 64]") && msg.contains("[51, 256]"),
         "{msg}"
     );
 

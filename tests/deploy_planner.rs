@@ -134,7 +134,8 @@ fn the_bundle_is_complete_and_its_weights_read_with_a_plain_safetensors_reader()
     assert_eq!(manifest.action.dim, 8);
     assert_eq!(manifest.action.pos_scale_m, 1.0 / 300.0);
     let spec = ObservationSpec::new(config.env.observation);
-    assert_eq!(manifest.observation.dim, 55);
+    // default.toml: Table 3's 55 values without quat_rev's 4.
+    assert_eq!(manifest.observation.dim, 51);
     assert_eq!(manifest.observation.slots, spec.slots);
     assert!(manifest.created_utc.ends_with('Z') && manifest.created_utc.len() == 20);
     // The config is the training one, pointing at the bundle's role map.

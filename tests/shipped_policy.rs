@@ -38,8 +38,8 @@ fn the_shipped_default_policy_loads_and_runs_an_evaluation() {
 
 /// The README's Table 5 and Table 7 rows of `sac` (1 000 tasks, seed 0): success and
 /// self-collision (%).
-const README_TABLE_5: [f64; 2] = [96.2, 6.7];
-const README_TABLE_7: [f64; 2] = [92.6, 22.6];
+const README_TABLE_5: [f64; 2] = [96.9, 6.4];
+const README_TABLE_7: [f64; 2] = [93.2, 22.9];
 
 /// Tasks per scenario: the first `QUALITY_TASKS` of the README's seed-0 lists (task i is drawn
 /// from its own RNG, so they are the same tasks the tables counted).

@@ -11,9 +11,13 @@ use dual_arm_sac::train::{TrainConfig, TrainOptions, train};
 
 const TASKS: usize = 6;
 
+/// smoke.toml with all inputs, as Table 8's base (default.toml leaves quat_rev out).
 fn smoke() -> TrainConfig {
-    TrainConfig::load(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("configs/smoke.toml"))
-        .expect("smoke config")
+    let mut config =
+        TrainConfig::load(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("configs/smoke.toml"))
+            .expect("smoke config");
+    config.env.observation.quat_rev = true;
+    config
 }
 
 fn fresh_dir(name: &str) -> PathBuf {
@@ -164,18 +168,19 @@ fn the_shipped_table_8_runs_are_one_row_each_and_re_evaluate_on_a_fresh_clone() 
     // The trained runs the README's Table 8 comes from, as shipped in checkpoints/.
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("checkpoints");
     let runs = [
-        root.join("default-cpu"),
-        root.join("default-cpu-seed1"),
-        root.join("default-cpu-seed2"),
+        root.join("all-inputs"),
+        root.join("all-inputs-seed1"),
+        root.join("all-inputs-seed2"),
         root.join("ablation-no-constant"),
         root.join("ablation-no-rlim"),
         root.join("ablation-no-jinfo"),
         root.join("ablation-no-jinfo-seed1"),
         root.join("ablation-no-thetatar"),
         root.join("ablation-no-thetatar-seed1"),
-        root.join("ablation-no-quatrev"),
-        root.join("ablation-no-quatrev-seed1"),
-        root.join("ablation-no-quatrev-seed2"),
+        // The quat_rev row is the default's: default.toml is all-inputs.toml without quat_rev.
+        root.join("default-cpu"),
+        root.join("default-cpu-seed1"),
+        root.join("default-cpu-seed2"),
     ];
     let table = table8(&runs, TASKS, 0, &fresh_dir("shipped")).unwrap();
     let rows: Vec<(Table8Row, usize)> = table.lines.iter().map(|l| (l.row, l.runs)).collect();

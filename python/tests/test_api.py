@@ -16,7 +16,8 @@ def test_pettingzoo_parallel_api_test_passes():
 def test_spaces_hold_every_observation_of_10000_random_steps():
     env = dual_arm_env.parallel_env(DEFAULT, seed=2, max_steps=200)
     spaces = {a: env.observation_space(a) for a in env.possible_agents}
-    assert spaces["right"].shape == (55,) and spaces["right"].dtype == np.float32
+    # default.toml: Table 3's 55 values without quat_rev's 4.
+    assert spaces["right"].shape == (51,) and spaces["right"].dtype == np.float32
     assert env.action_space("left") == dual_arm_env._action_space()
     obs, _ = env.reset()
     rng = np.random.default_rng(0)
@@ -36,7 +37,7 @@ def test_spaces_hold_every_observation_of_10000_random_steps():
     obs = vec.reset()
     for _ in range(2_500):
         obs, _, _, _, infos = vec.step(rng.uniform(-1, 1, (4, 2, 8)).astype(np.float32))
-        assert space.contains(obs.reshape(-1, 55)[0]) and np.all((obs >= space.low) & (obs <= space.high))
+        assert space.contains(obs.reshape(-1, 51)[0]) and np.all((obs >= space.low) & (obs <= space.high))
         assert np.all((infos["final_observations"] >= space.low) & (infos["final_observations"] <= space.high))
 
 
@@ -84,7 +85,7 @@ def test_same_seed_same_rounds_and_reset_seed_restarts():
             if not env.agents:
                 break
             obs, r, *_ = env.step({a: rng.uniform(-1, 1, 8).astype(np.float32) for a in env.agents})
-            out.append(np.concatenate([obs.get("right", np.zeros(55)), obs.get("left", np.zeros(55))]))
+            out.append(np.concatenate([obs.get("right", np.zeros(51)), obs.get("left", np.zeros(51))]))
         return np.array(out)
 
     a = run(dual_arm_env.parallel_env(DEFAULT, seed=0))
@@ -92,7 +93,7 @@ def test_same_seed_same_rounds_and_reset_seed_restarts():
     assert np.array_equal(a, b)
     assert len(a) > 100
     c = dual_arm_env.parallel_env(DEFAULT, seed=0)
-    assert not np.array_equal(c.reset(seed=10)[0]["right"], a[0][:55])
+    assert not np.array_equal(c.reset(seed=10)[0]["right"], a[0][:51])
 
 
 def test_render_shows_both_arms_and_the_targets():

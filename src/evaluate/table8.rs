@@ -1,4 +1,4 @@
-//! Table 8: the default and its five ablations (issue 29) on one Table 5 task list, in the
+//! Table 8: all 55 inputs and the five ablations (issue 29) on one Table 5 task list, in the
 //! paper's layout with the paper's numbers beside ours. Each run's row is read from its own
 //! `config.toml` (which input group or reward term is off), never from its name, and every run
 //! must draw the same tasks; rows with several runs (seeds) report their mean and min–max.
@@ -23,11 +23,11 @@ pub enum Table8Row {
     NoRlim,
     /// Without θ_tar.
     NoThetatar,
-    /// Without quat_rev.
+    /// Without quat_rev (`configs/default.toml`).
     NoQuatrev,
     /// Without the reward's constant term.
     NoConstant,
-    /// Everything on (the default).
+    /// Everything on (`configs/all-inputs.toml`).
     All,
 }
 
@@ -42,7 +42,7 @@ impl Table8Row {
         Table8Row::All,
     ];
 
-    /// The row's name, as in `configs/ablation-<name>.toml`.
+    /// The row's name, as in `configs/ablation-<name>.toml` (the quat_rev row: default.toml).
     pub fn name(self) -> &'static str {
         match self {
             Table8Row::NoJinfo => "no-jinfo",
