@@ -175,8 +175,9 @@ fn clearly_in(x: f64, [lo, hi]: [f64; 2]) -> Option<bool> {
 
 impl PoseGeometry {
     /// `margin_rad(position, quat, limits) ≥ test`'s margin (a NaN margin counts as kept), decided
-    /// from cosines where they are clear of the thresholds and by [`Self::margin_rad`] where not:
-    /// the same answer, a third of the cost (no `acos`).
+    /// from squared lengths and dot products where they are clear of the thresholds and by
+    /// [`Self::margin_rad`] where not: the same answer at a fraction of the cost (no `acos`, two
+    /// square roots). `quat` is [w, x, y, z], normalised here as in `margin_rad`.
     pub fn keeps_margin(
         &self,
         position: &Point3<f64>,
@@ -189,8 +190,19 @@ impl PoseGeometry {
             let m = self.margin_rad(position, quat, limits);
             m.is_nan() || m >= test.margin_rad
         };
-        let (wrist, axis, d, cos4) = self.elbow_triangle(position, quat);
+        // The tool → wrist offset rotated by the quaternion (normalised on the way):
+        // v + w·t + u × t, t = 2 u × v / |q|².
+        let n2 = quat.iter().map(|c| c * c).sum::<f64>();
+        if n2.is_nan() || n2 <= 0.0 {
+            return exact();
+        }
+        let (u, v) = (Vector3::new(quat[1], quat[2], quat[3]), self.wrist_in_tool);
+        let t = (2.0 / n2) * u.cross(&v);
+        let tool_to_wrist = v + quat[0] * t + u.cross(&t);
+        let axis = (position - self.shoulder) + tool_to_wrist;
+        let d2 = axis.norm_squared();
         let (l1, l2) = (self.upper_arm_m, self.forearm_m);
+        let cos4 = (d2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
         if cos4.is_nan() || cos4.abs() >= 1.0 - COS_BAND {
             // Out of (or at the edge of) the elbow's reach, or NaN.
             return exact();
@@ -205,16 +217,19 @@ impl PoseGeometry {
         let Some(threshold) = test.wrist_cos else {
             return true;
         };
-        // cos(γ − β) = cos γ cos β + sin γ sin β, both angles in [0, π].
-        let cos_beta = ((l2 * l2 + d * d - l1 * l1) / (2.0 * l2 * d)).clamp(-1.0, 1.0);
-        let end_link = position - wrist;
-        let norms = end_link.norm() * d;
-        if norms.is_nan() || norms <= 0.0 {
+        // cos(γ − β) = cos γ cos β + sin γ sin β, both angles in [0, π], with d = |axis| and
+        // w = |wrist_in_tool| (the end link's length, which the rotation keeps):
+        //   cos γ = e / (w d), e = (tool − wrist) · axis;  cos β = a / (2 l2 d), a = l2² + d² − l1²,
+        // so cos(γ − β) = (e a + √((w² d² − e²)(4 l2² d² − a²))) / (2 l2 w d²): no √d needed.
+        // |cos4| < 1 makes the shoulder–elbow–wrist triangle proper, so |cos β| < 1 here.
+        let w2 = v.norm_squared();
+        if w2.is_nan() || w2 <= 0.0 {
             return exact();
         }
-        let cos_gamma = (end_link.dot(&axis) / norms).clamp(-1.0, 1.0);
-        let sin = |c: f64| (1.0 - c * c).max(0.0).sqrt();
-        let cos_diff = cos_gamma * cos_beta + sin(cos_gamma) * sin(cos_beta);
+        let e = -tool_to_wrist.dot(&axis);
+        let a = l2 * l2 + d2 - l1 * l1;
+        let sines = ((w2 * d2 - e * e).max(0.0) * (4.0 * l2 * l2 * d2 - a * a).max(0.0)).sqrt();
+        let cos_diff = (e * a + sines) / (2.0 * l2 * w2.sqrt() * d2);
         if cos_diff > threshold + COS_BAND {
             true
         } else if cos_diff < threshold - COS_BAND {

@@ -142,10 +142,9 @@ fn straight_path_keeps_margin(g: &GoalInput, q_end: &[f64; 4]) -> bool {
     let slerp = Slerp::new(&g.tool_quat, q_end);
     let test = MarginTest::new(g.limits, ARC_MARGIN_RAD);
     let d = g.target_position - g.tool_position;
-    (1..=ARC_PATH_SAMPLES).all(|k| {
-        let t = k as f64 / ARC_PATH_SAMPLES as f64;
+    slerp.path_samples().all(|(t, q)| {
         let p = g.tool_position + d * t;
-        g.geometry.keeps_margin(&p, &slerp.at(t), g.limits, &test)
+        g.geometry.keeps_margin(&p, &q, g.limits, &test)
     })
 }
 
@@ -248,16 +247,48 @@ impl Slerp {
         }
     }
 
+    /// Whether the arc has no direction: q1 = ±q0 along it (or a half-turn with no unique
+    /// path); the weights are then linear in t.
+    fn degenerate(&self) -> bool {
+        self.sin_omega.abs() < 1e-9
+    }
+
     fn at(&self, t: f64) -> [f64; 4] {
-        let (w0, w1) = if self.sin_omega.abs() < 1e-9 {
-            // q1 = ±q0 along this arc: no direction to move (or a half-turn with no unique path).
-            (1.0 - t, t)
+        if self.degenerate() {
+            self.combine(1.0 - t, t)
         } else {
-            (
+            self.combine(
                 ((1.0 - t) * self.omega).sin() / self.sin_omega,
                 (t * self.omega).sin() / self.sin_omega,
             )
-        };
+        }
+    }
+
+    /// The [`ARC_PATH_SAMPLES`] points at t = k / n, k = 1..=n, each as [`Self::at`] gives it
+    /// (bit for bit), from n + 1 sines instead of 2n: both weights, sin((1 − t) ω) and sin(t ω),
+    /// are some sin(j ω / n).
+    fn path_samples(&self) -> impl Iterator<Item = (f64, [f64; 4])> + '_ {
+        const N: usize = ARC_PATH_SAMPLES;
+        let n = N as f64;
+        let mut sines = [0.0; N + 1];
+        if !self.degenerate() {
+            for (j, s) in sines.iter_mut().enumerate() {
+                *s = (j as f64 / n * self.omega).sin();
+            }
+        }
+        (1..=N).map(move |k| {
+            let t = k as f64 / n;
+            let q = if self.degenerate() {
+                self.combine(1.0 - t, t)
+            } else {
+                self.combine(sines[N - k] / self.sin_omega, sines[k] / self.sin_omega)
+            };
+            (t, q)
+        })
+    }
+
+    /// w0 q0 + w1 q1, normalised.
+    fn combine(&self, w0: f64, w1: f64) -> [f64; 4] {
         let out: [f64; 4] = std::array::from_fn(|i| w0 * self.q0[i] + w1 * self.q1[i]);
         let n = dot4(&out, &out).sqrt();
         if n > 0.0 { out.map(|c| c / n) } else { self.q0 }
