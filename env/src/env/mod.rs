@@ -1,9 +1,8 @@
 //! `DualArmEnv`: one dual-arm robot, both agents acting in the same 8 ms cycle, with the safety
 //! layer of SPEC §5 ([`crate::safety`]) between the actions and the joints. This module keeps the
 //! round: reset, step, the move (or the rapier tracking), rewards, termination and observations.
-//! Events never end a round; a cycle with any event earns the event penalty instead of R_d.
-//! Planners that command joints go through [`DualArmEnv::step_joints`]: the same layer without
-//! the IK.
+//! Events never end a round; an event cycle earns the event penalty instead of R_d. Planners
+//! that command joints use [`DualArmEnv::step_joints`]: the same layer without the IK.
 
 use std::sync::Arc;
 
@@ -145,8 +144,7 @@ impl DualArmEnv {
         &self.arms[index(side)].fk
     }
 
-    /// The tool quaternion [w, x, y, z] of one arm with the sign the action is added to (kept
-    /// continuous from cycle to cycle).
+    /// One arm's tool quaternion [w, x, y, z], its sign kept continuous (the action adds to it).
     pub fn tool_quat(&self, side: ArmSide) -> [f64; 4] {
         self.arms[index(side)].quat
     }
@@ -177,8 +175,7 @@ impl DualArmEnv {
         }
     }
 
-    /// The round's own target of one arm as a hindsight goal: relabelling a transition with it
-    /// gives the transition back.
+    /// One arm's own target as a hindsight goal (relabelling with it gives the transition back).
     pub fn goal(&self, side: ArmSide) -> HindsightGoal {
         let s = &self.arms[index(side)];
         let p = s.target_tool.translation.vector;
