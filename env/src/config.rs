@@ -135,6 +135,21 @@ pub enum PosVecScale {
 /// The d of [`PosVecScale::Softened`] at which pos_vec has half its full length (m).
 pub const POS_VEC_SOFTENING_M: f64 = 0.05;
 
+/// How C_indx encodes a pair's gap g = d_curr − d_lim (`env.observation.c_indx_scale`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CIndxScale {
+    /// Eq. 15: 1 − g, clamped to [0, 2]: 1 cm of gap moves the input by 0.01.
+    #[default]
+    Linear,
+    /// 1 − g / (|g| + 5 cm) (eq. 15's index rewritten), in (0, 2), 1 at contact: 0.5 at 5 cm,
+    /// 0.2 at 20 cm, so the last centimetres before a contact move it most.
+    Softened,
+}
+
+/// The gap of [`CIndxScale::Softened`] at which the index is 0.5 (m).
+pub const C_INDX_SOFTENING_M: f64 = 0.05;
+
 /// How T_vec's quat_vec scales the first short-arc slerp step q1 − q_curr
 /// (`env.observation.quat_vec`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -192,6 +207,8 @@ pub struct ObservationGroups {
     pub quat_vec: QuatVecScale,
     /// Which arc quat_vec follows: `short` or `feasible` (default: short).
     pub arc: ArcChoice,
+    /// C_indx's encoding: `linear` (eq. 15) or `softened` (default: linear).
+    pub c_indx_scale: CIndxScale,
 }
 
 impl Default for ObservationGroups {
@@ -207,6 +224,7 @@ impl Default for ObservationGroups {
             pos_vec: PosVecScale::Box,
             quat_vec: QuatVecScale::Step,
             arc: ArcChoice::Short,
+            c_indx_scale: CIndxScale::Linear,
         }
     }
 }

@@ -9,8 +9,8 @@ use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::config::{
-    ArcChoice, ObservationGroups, POS_VEC_SOFTENING_M, PosVecScale, QUAT_VEC_SOFTENING,
-    QuatVecScale,
+    ArcChoice, C_INDX_SOFTENING_M, CIndxScale, ObservationGroups, POS_VEC_SOFTENING_M, PosVecScale,
+    QUAT_VEC_SOFTENING, QuatVecScale,
 };
 use crate::kinematics::{MarginTest, PoseGeometry};
 use crate::robot::JointLimits;
@@ -204,6 +204,17 @@ fn theta_tar_values(g: &GoalInput) -> [f64; 7] {
     })
 }
 
+/// One C_indx value from eq. 15's index c = 1 − g (g the gap d_curr − d_lim, m).
+fn c_indx_value(c: f64, scale: CIndxScale) -> f64 {
+    match scale {
+        CIndxScale::Linear => c,
+        CIndxScale::Softened => {
+            let gap = 1.0 - c;
+            1.0 - gap / (gap.abs() + C_INDX_SOFTENING_M)
+        }
+    }
+}
+
 /// Eq. 17 with θ_mu = 1: 2(θ − θmin)/|θmax − θmin| − 1, in [−1, 1] inside the limits.
 pub fn joint_limit_index(theta: f64, lower: f64, upper: f64) -> f64 {
     2.0 * (theta - lower) / (upper - lower).abs() - 1.0
@@ -390,13 +401,11 @@ impl ObservationSpec {
                 })
                 .collect();
             let names: Vec<&str> = names.iter().map(String::as_str).collect();
-            add(
-                "c_indx",
-                &names,
-                "d_lim − d_curr + 1, clamped to [0, 2]",
-                0.0,
-                2.0,
-            );
+            let norm = match groups.c_indx_scale {
+                CIndxScale::Linear => "d_lim − d_curr + 1, clamped to [0, 2]",
+                CIndxScale::Softened => "1 − g / (|g| + 0.05 m), g = d_curr − d_lim",
+            };
+            add("c_indx", &names, norm, 0.0, 2.0);
         }
         if groups.j_info {
             let names: Vec<String> = (1..=7).map(|i| format!("joint_limit_{i}")).collect();
@@ -460,7 +469,10 @@ impl ObservationSpec {
                 .for_each(&mut push);
         }
         if g.c_indx {
-            input.collision_indices.iter().for_each(|&c| push(c));
+            input
+                .collision_indices
+                .iter()
+                .for_each(|&c| push(c_indx_value(c, g.c_indx_scale)));
         }
         if g.j_info {
             for i in 0..7 {
@@ -606,6 +618,22 @@ mod tests {
             (q_rev[0] - a2.cos()).abs() < 1e-12 && (q_rev[3] + a2.sin()).abs() < 1e-12,
             "{q_rev:?}"
         );
+    }
+
+    #[test]
+    fn the_softened_collision_index_is_one_at_contact_and_half_at_five_centimetres() {
+        // c = 1 − g (eq. 15) for gaps g of 0, 5 cm, 20 cm, 1 m and −1 cm (a collision).
+        for (gap, expected) in [
+            (0.0, 1.0),
+            (0.05, 0.5),
+            (0.2, 0.2),
+            (1.0, 1.0 - 1.0 / 1.05),
+            (-0.01, 1.0 + 0.01 / 0.06),
+        ] {
+            let got = c_indx_value(1.0 - gap, CIndxScale::Softened);
+            assert!((got - expected).abs() < 1e-12, "{gap}: {got} vs {expected}");
+            assert_eq!(c_indx_value(1.0 - gap, CIndxScale::Linear), 1.0 - gap);
+        }
     }
 
     /// The arc rule as it was first written (every sample's margin, then their minimum; slerp
