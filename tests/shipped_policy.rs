@@ -65,6 +65,32 @@ fn binomial_sd_pct(p_pct: f64, n: usize, population: usize) -> f64 {
 /// deviations of the README's figures.
 #[test]
 fn the_shipped_policy_matches_the_readmes_tables_5_and_7_on_their_first_tasks() {
+    matches_the_readme(
+        "default-cpu",
+        QUALITY_TASKS,
+        &[
+            (Scenario::Random, "Table 5", README_TABLE_5),
+            (Scenario::CollisionProne, "Table 7", README_TABLE_7),
+        ],
+    );
+}
+
+/// The lever under evaluation (README, after Tables 5–7): its Table 7 figures on all 1 000 tasks
+/// (the binomial margin is then zero: the figures themselves, to their rounding), so the claimed
+/// gap to the default's 22.0–22.9 % self-collision is checked, not only its neighbourhood.
+#[test]
+fn the_softened_collision_index_run_matches_the_readmes_table_7_figures() {
+    matches_the_readme(
+        "c-indx-softened",
+        1000,
+        &[(Scenario::CollisionProne, "Table 7", [93.9, 13.8])],
+    );
+}
+
+/// `run`'s success and self-collision (README figures `[success, self-collision]` per scenario)
+/// on the first `tasks` of the README's seed-0 lists, within `MARGIN_SD` binomial standard
+/// deviations (at least the figures' rounding, 0.05).
+fn matches_the_readme(run: &str, tasks: usize, rows: &[(Scenario, &str, [f64; 2])]) {
     use std::sync::Arc;
 
     use dual_arm_env::DualArmRobot;
@@ -72,18 +98,15 @@ fn the_shipped_policy_matches_the_readmes_tables_5_and_7_on_their_first_tasks() 
     use dual_arm_sac::train::TrainConfig;
 
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let dir = resolve_checkpoint(&root.join("checkpoints/default-cpu")).unwrap();
+    let dir = resolve_checkpoint(&root.join("checkpoints").join(run)).unwrap();
     let config = TrainConfig::load(&dir.join("config.toml")).unwrap();
     let robot = Arc::new(DualArmRobot::load(&config.robot.role_map).unwrap());
     let sac = SacPlanner::load(&dir, &config).unwrap();
-    for (scenario, table, [success, self_collision]) in [
-        (Scenario::Random, "Table 5", README_TABLE_5),
-        (Scenario::CollisionProne, "Table 7", README_TABLE_7),
-    ] {
+    for &(scenario, table, [success, self_collision]) in rows {
         // The README's command: S = 1, the config's 1 000-cycle timeout, final tolerances.
         let spec = TaskListSpec {
             scenario,
-            tasks: QUALITY_TASKS,
+            tasks,
             seed: 0,
             range: 1.0,
             trajectory_tasks: 0,
@@ -92,18 +115,18 @@ fn the_shipped_policy_matches_the_readmes_tables_5_and_7_on_their_first_tasks() 
         let results =
             evaluate_scenario(&robot, &config.env, spec, &[PlannerKind::Sac], Some(&sac)).unwrap();
         let s = &results.summaries[0];
-        assert_eq!(s.tasks, QUALITY_TASKS);
+        assert_eq!(s.tasks, tasks);
         for (what, got, readme) in [
             ("success", s.success_pct, success),
             ("self-collision", s.self_collision_pct, self_collision),
         ] {
-            let margin = MARGIN_SD * binomial_sd_pct(readme, QUALITY_TASKS, 1000);
+            let margin = (MARGIN_SD * binomial_sd_pct(readme, tasks, 1000)).max(0.05);
             eprintln!(
-                "{table} {what}: {got:.1} % on {QUALITY_TASKS} tasks, README {readme} ± {margin:.1}"
+                "{run}, {table} {what}: {got:.1} % on {tasks} tasks, README {readme} ± {margin:.1}"
             );
             assert!(
                 (got - readme).abs() <= margin,
-                "{table} {what}: {got:.1} % on the first {QUALITY_TASKS} tasks, README {readme} % \
+                "{run}, {table} {what}: {got:.1} % on the first {tasks} tasks, README {readme} % \
                  (allowed ± {margin:.1})"
             );
         }
