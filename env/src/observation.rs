@@ -281,15 +281,16 @@ impl Slerp {
     fn path_samples(&self) -> impl Iterator<Item = (f64, [f64; 4])> + '_ {
         const N: usize = ARC_PATH_SAMPLES;
         let n = N as f64;
+        let degenerate = self.degenerate();
         let mut sines = [0.0; N + 1];
-        if !self.degenerate() {
+        if !degenerate {
             for (j, s) in sines.iter_mut().enumerate() {
                 *s = (j as f64 / n * self.omega).sin();
             }
         }
         (1..=N).map(move |k| {
             let t = k as f64 / n;
-            let q = if self.degenerate() {
+            let q = if degenerate {
                 self.combine(1.0 - t, t)
             } else {
                 self.combine(sines[N - k] / self.sin_omega, sines[k] / self.sin_omega)
