@@ -210,6 +210,11 @@ fn resume_equals_whole(
     );
     assert_eq!(ma.len(), mb.len());
     assert!(deterministic(&ma) == deterministic(&mb), "metrics differ");
+    // The split run's config says what it trained to, not its first leg's budget.
+    assert_eq!(
+        std::fs::read_to_string(whole.join("config.toml")).unwrap(),
+        std::fs::read_to_string(split.join("config.toml")).unwrap()
+    );
     let rounds = std::fs::read_to_string(whole.join("rounds.csv")).unwrap();
     assert_eq!(
         rounds,

@@ -247,14 +247,16 @@ impl<'a> Run<'a> {
                 ChaCha8Rng::seed_from_u64(seeds.actions),
                 seeds.updates.map(ChaCha8Rng::seed_from_u64),
             );
-            let path = run_dir.join(CONFIG_FILE);
-            crate::durable::write_file(
-                &path,
-                saved_config_toml(&config, run_dir, run_dir).as_bytes(),
-            )
-            .map_err(io_error(&path))?;
             (agents, state)
         };
+        // Rewritten on resume too: `--steps` may extend the budget, and the run's config (which
+        // `average/` copies) should say what the run trains to.
+        let path = run_dir.join(CONFIG_FILE);
+        crate::durable::write_file(
+            &path,
+            saved_config_toml(&config, run_dir, run_dir).as_bytes(),
+        )
+        .map_err(io_error(&path))?;
         let mut run = Self::with_logs(options, config, config_toml, robot, venv, agents, state)?;
         if options.resume {
             run.finish_interrupted_checkpoint()?;
