@@ -70,21 +70,23 @@ impl ArmModel {
         arm_angle_rad: f64,
         near: &[f64; 7],
     ) -> Result<[f64; 7], IkError> {
+        check_tool(tool)?;
+        check_solve_inputs(arm_angle_rad, near)?;
+        self.pose_unchecked(tool)?
+            .solve_unchecked(arm_angle_rad, near)
+    }
+
+    /// The part of [`ArmModel::ik`] that does not depend on the arm angle, for solving one tool
+    /// pose at many arm angles ([`PoseIk::solve`]; the same solutions as `ik`, to the bit).
+    /// Errs where `ik` errs at every arm angle: a non-finite or non-unit pose, a wrist point out
+    /// of reach, a straight or folded elbow.
+    pub fn ik_pose(&self, tool: &Isometry3<f64>) -> Result<PoseIk<'_>, IkError> {
+        check_tool(tool)?;
+        self.pose_unchecked(tool)
+    }
+
+    fn pose_unchecked(&self, tool: &Isometry3<f64>) -> Result<PoseIk<'_>, IkError> {
         let quaternion = tool.rotation.quaternion();
-        if !tool.translation.vector.iter().all(|v| v.is_finite()) {
-            return Err(IkError::NonFinite { what: "position" });
-        }
-        if !quaternion.coords.iter().all(|v| v.is_finite()) {
-            return Err(IkError::NonFinite { what: "quaternion" });
-        }
-        if !arm_angle_rad.is_finite() {
-            return Err(IkError::NonFinite { what: "arm angle" });
-        }
-        if !near.iter().all(|v| v.is_finite()) {
-            return Err(IkError::NonFinite {
-                what: "near joints",
-            });
-        }
         let norm = quaternion.norm();
         if (norm - 1.0).abs() > UNIT_QUATERNION_TOLERANCE {
             return Err(IkError::NonUnitQuaternion { norm });
@@ -121,36 +123,35 @@ impl ArmModel {
                 distance_m,
             });
         }
-        let roots = [g.elbow_theta0 + spread, g.elbow_theta0 - spread];
         let (lower, upper) = (self.limits.lower_rad[3], self.limits.upper_rad[3]);
-        let outside = roots.map(|r| distance_outside_mod_tau(r, lower, upper));
-        let best_outside = outside[0].min(outside[1]);
-
         let u = shoulder_to_wrist / distance_m;
-        let mut best: Option<([f64; 7], f64)> = None;
-        let mut error = None;
-        for (root, out) in roots.into_iter().zip(outside) {
-            // Both roots compete only when both lie within the elbow's limits.
-            if out > best_outside {
-                continue;
+        // The elbow point's circle about u (its centre `along` u, its radius), and the φ = 0
+        // direction on it.
+        let (l_se, l_ew) = (g.upper_arm_m, g.forearm_m);
+        let along = (l_se * l_se + distance_m * distance_m - l_ew * l_ew) / (2.0 * distance_m);
+        let s = g.shoulder.coords;
+        let roots = [g.elbow_theta0 + spread, g.elbow_theta0 - spread].map(|rad| {
+            let elbow = Angle::from_rad(rad);
+            let wrist_after_elbow =
+                g.elbow0.coords + rotate(&g.axes[3], elbow, &(g.wrist0 - g.elbow0));
+            ElbowRoot {
+                rad,
+                outside: distance_outside_mod_tau(rad, lower, upper),
+                zero_frame_t: frame(&(g.elbow0.coords - s), &(wrist_after_elbow - s)).transpose(),
+                elbow_rotation_t: rotation_matrix(&g.axes[3], elbow).transpose(),
             }
-            match self.solve_with_elbow(&motion, &u, distance_m, root, arm_angle_rad, near) {
-                Ok(q) => {
-                    let cost = squared_distance(&q, near);
-                    if best.as_ref().is_none_or(|(_, c)| cost < *c) {
-                        best = Some((q, cost));
-                    }
-                }
-                // The other elbow root may still work (non-orthogonal axes).
-                Err(e) => error = Some(e),
-            }
-        }
-        match (best, error) {
-            (Some((q, _)), _) => Ok(q),
-            (None, Some(e)) => Err(e),
-            // Unreachable: one root always has the smallest distance outside the limits.
-            (None, None) => Err(IkError::OrientationUnreachable { group: "elbow" }),
-        }
+        });
+        Ok(PoseIk {
+            arm: self,
+            motion,
+            u,
+            wrist_from_shoulder: u * distance_m,
+            along,
+            radius: (l_se * l_se - along * along).max(0.0).sqrt(),
+            reference: self.reference_direction(&u),
+            best_outside: roots[0].outside.min(roots[1].outside),
+            roots,
+        })
     }
 
     /// The arm angle φ of a configuration (rad, in (−π, π]).
@@ -180,33 +181,85 @@ impl ArmModel {
         let m = g.reference_fallback - u * u.dot(&g.reference_fallback);
         m.normalize()
     }
+}
+
+/// One elbow root of a pose and what it fixes whatever the arm angle.
+#[derive(Clone, Copy, Debug)]
+struct ElbowRoot {
+    rad: f64,
+    /// How far outside joint 4's limits the root lies (0 inside).
+    outside: f64,
+    /// The zero-joint frame [E0 − S, W4 − S], transposed, with joint 4 at this root.
+    zero_frame_t: Matrix3<f64>,
+    /// Joint 4's rotation at this root, transposed.
+    elbow_rotation_t: Matrix3<f64>,
+}
+
+/// A tool pose prepared for the IK at any arm angle ([`ArmModel::ik_pose`]).
+#[derive(Clone, Copy, Debug)]
+pub struct PoseIk<'a> {
+    arm: &'a ArmModel,
+    motion: Matrix3<f64>,
+    /// The unit shoulder–wrist direction.
+    u: Vector3<f64>,
+    wrist_from_shoulder: Vector3<f64>,
+    along: f64,
+    radius: f64,
+    /// The unit direction ⟂ u towards the φ = 0 elbow.
+    reference: Vector3<f64>,
+    roots: [ElbowRoot; 2],
+    best_outside: f64,
+}
+
+impl PoseIk<'_> {
+    /// [`ArmModel::ik`] of this pose at `arm_angle_rad`, nearest `near`.
+    pub fn solve(&self, arm_angle_rad: f64, near: &[f64; 7]) -> Result<[f64; 7], IkError> {
+        check_solve_inputs(arm_angle_rad, near)?;
+        self.solve_unchecked(arm_angle_rad, near)
+    }
+
+    fn solve_unchecked(&self, arm_angle_rad: f64, near: &[f64; 7]) -> Result<[f64; 7], IkError> {
+        let mut best: Option<([f64; 7], f64)> = None;
+        let mut error = None;
+        for root in &self.roots {
+            // Both roots compete only when both lie within the elbow's limits.
+            if root.outside > self.best_outside {
+                continue;
+            }
+            match self.solve_with_elbow(root, arm_angle_rad, near) {
+                Ok(q) => {
+                    let cost = squared_distance(&q, near);
+                    if best.as_ref().is_none_or(|(_, c)| cost < *c) {
+                        best = Some((q, cost));
+                    }
+                }
+                // The other elbow root may still work (non-orthogonal axes).
+                Err(e) => error = Some(e),
+            }
+        }
+        match (best, error) {
+            (Some((q, _)), _) => Ok(q),
+            (None, Some(e)) => Err(e),
+            // Unreachable: one root always has the smallest distance outside the limits.
+            (None, None) => Err(IkError::OrientationUnreachable { group: "elbow" }),
+        }
+    }
 
     /// Shoulder and wrist for one elbow root; the best shoulder and wrist branches.
     fn solve_with_elbow(
         &self,
-        motion: &Matrix3<f64>,
-        u: &Vector3<f64>,
-        distance_m: f64,
-        elbow_rad: f64,
+        root: &ElbowRoot,
         arm_angle_rad: f64,
         near: &[f64; 7],
     ) -> Result<[f64; 7], IkError> {
-        let g = &self.srs;
-        let elbow = Angle::from_rad(elbow_rad);
-        let s = g.shoulder.coords;
-        let wrist_after_elbow = g.elbow0.coords + rotate(&g.axes[3], elbow, &(g.wrist0 - g.elbow0));
+        let g = &self.arm.srs;
+        let (u, n) = (&self.u, &self.reference);
         // Elbow point on its circle about u, swivelled by φ from the reference plane.
-        let (l_se, l_ew) = (g.upper_arm_m, g.forearm_m);
-        let along = (l_se * l_se + distance_m * distance_m - l_ew * l_ew) / (2.0 * distance_m);
-        let radius = (l_se * l_se - along * along).max(0.0).sqrt();
-        let n = self.reference_direction(u);
         let swivel = Angle::from_rad(arm_angle_rad);
-        let to_elbow = u * along + (n * swivel.cos + u.cross(&n) * swivel.sin) * radius;
+        let to_elbow = u * self.along + (n * swivel.cos + u.cross(n) * swivel.sin) * self.radius;
         // The shoulder rotation takes (E0 − S, W4 − S) to (E − S, W − S).
-        let shoulder_rotation = frame(&to_elbow, &(u * distance_m))
-            * frame(&(g.elbow0.coords - s), &(wrist_after_elbow - s)).transpose();
-        let wrist_rotation =
-            rotation_matrix(&g.axes[3], elbow).transpose() * shoulder_rotation.transpose() * motion;
+        let shoulder_rotation = frame(&to_elbow, &self.wrist_from_shoulder) * root.zero_frame_t;
+        let wrist_rotation = root.elbow_rotation_t * shoulder_rotation.transpose() * self.motion;
 
         let shoulder = decompose_spherical(
             [&g.axes[0], &g.axes[1], &g.axes[2]],
@@ -228,10 +281,38 @@ impl ArmModel {
             &shoulder.branches[..shoulder.count],
             &near[..3],
         ));
-        q[3] = nearest_equivalent(elbow_rad, near[3]);
+        q[3] = nearest_equivalent(root.rad, near[3]);
         q[4..].copy_from_slice(&nearest_branch(&wrist.branches[..wrist.count], &near[4..]));
         Ok(q)
     }
+}
+
+fn check_tool(tool: &Isometry3<f64>) -> Result<(), IkError> {
+    if !tool.translation.vector.iter().all(|v| v.is_finite()) {
+        return Err(IkError::NonFinite { what: "position" });
+    }
+    if !tool
+        .rotation
+        .quaternion()
+        .coords
+        .iter()
+        .all(|v| v.is_finite())
+    {
+        return Err(IkError::NonFinite { what: "quaternion" });
+    }
+    Ok(())
+}
+
+fn check_solve_inputs(arm_angle_rad: f64, near: &[f64; 7]) -> Result<(), IkError> {
+    if !arm_angle_rad.is_finite() {
+        return Err(IkError::NonFinite { what: "arm angle" });
+    }
+    if !near.iter().all(|v| v.is_finite()) {
+        return Err(IkError::NonFinite {
+            what: "near joints",
+        });
+    }
+    Ok(())
 }
 
 /// The orthonormal frame [â, b̂⊥, â × b̂⊥] (a, b not parallel).

@@ -31,6 +31,6 @@ pub mod vec_env;
 pub mod world;
 
 pub use capsule::Capsule;
-pub use ik::IkError;
+pub use ik::{IkError, PoseIk};
 pub use kinematics::ArmFk;
 pub use robot::{ArmModel, ArmSide, DualArmRobot, JointLimits, RobotConfig, RobotError};

@@ -23,6 +23,7 @@ use crate::config::{
     ARM_ANGLE_SEARCH_RAD, ARM_ANGLE_SEARCH_STEP_RAD, ArmAngleResolution, EnvConfig,
     JointLimitResponse, SelfCollisionResponse,
 };
+use crate::ik::PoseIk;
 use crate::kinematics::ArmFk;
 use crate::robot::{ArmModel, ArmSide, DualArmRobot};
 use crate::task::arm_capsules;
@@ -127,12 +128,15 @@ impl SafetyLayer<'_> {
     /// Stages 1–6 for an agent's action.
     fn tool_proposal(&self, side: ArmSide, action: &[f64; 8]) -> Proposal {
         let (desired, arm_angle_rad) = self.commanded_tool_pose(side, action);
-        let Some(mut solution) = self.ik_at_commanded_arm_angle(side, &desired, arm_angle_rad)
-        else {
+        // The pose's arm-angle-independent IK, once for the commanded angle and the search.
+        let Ok(pose) = self.arm(side).ik_pose(&desired) else {
+            return self.hold(side, Events::REACH);
+        };
+        let Some(mut solution) = self.ik_at_commanded_arm_angle(side, &pose, arm_angle_rad) else {
             return self.hold(side, Events::REACH);
         };
         if self.config.arm_angle == ArmAngleResolution::Search {
-            solution = self.search_arm_angle(side, &desired, arm_angle_rad, solution);
+            solution = self.search_arm_angle(side, &pose, arm_angle_rad, solution);
         }
         self.check_joints(side, solution)
     }
@@ -166,12 +170,10 @@ impl SafetyLayer<'_> {
     fn ik_at_commanded_arm_angle(
         &self,
         side: ArmSide,
-        tool: &Isometry3<f64>,
+        pose: &PoseIk,
         arm_angle_rad: f64,
     ) -> Option<[f64; 7]> {
-        self.arm(side)
-            .ik(tool, arm_angle_rad, &self.current(side).joints)
-            .ok()
+        pose.solve(arm_angle_rad, &self.current(side).joints).ok()
     }
 
     /// Stage 3, `arm_angle = "search"`: where `solution` leaves the joint limits or the
@@ -182,7 +184,7 @@ impl SafetyLayer<'_> {
     fn search_arm_angle(
         &self,
         side: ArmSide,
-        tool: &Isometry3<f64>,
+        pose: &PoseIk,
         arm_angle_rad: f64,
         solution: [f64; 7],
     ) -> [f64; 7] {
@@ -205,7 +207,7 @@ impl SafetyLayer<'_> {
         let mut within_limits = None;
         for k in (1..=steps).flat_map(|k| [k, -k]) {
             let phi = wrap_angle(arm_angle_rad + f64::from(k) * ARM_ANGLE_SEARCH_STEP_RAD);
-            let Ok(s) = arm.ik(tool, phi, current) else {
+            let Ok(s) = pose.solve(phi, current) else {
                 continue;
             };
             if fits(&s) {

@@ -70,6 +70,9 @@ fn round_trips(role_map: &str, side: ArmSide, seed: u64, configurations: usize, 
             }
             Err(e) => panic!("{side} q = {q:?}, φ = {phi}: {e}"),
         };
+        // The pose prepared once (as the arm-angle search does) solves to the same bits.
+        let prepared = arm.ik_pose(&pose).expect("in-limit pose is reachable");
+        assert_eq!(prepared.solve(phi, &near), Ok(solved));
         let (dp, da) = pose_error(&arm.fk(&solved).tool, &pose);
         worst_pose = worst_pose.max(dp);
         worst_angle = worst_angle.max(da);
