@@ -1,5 +1,7 @@
-//! Criterion benches of one arm's kinematics: `fk/arm` (ArmModel::fk) and `ik/solve`
-//! (ArmModel::ik with the arm angle), on the shipped robot over a fixed set of in-limit poses.
+//! Criterion benches of one arm's kinematics: `fk/arm` (ArmModel::fk), `ik/solve` (ArmModel::ik
+//! with the arm angle) and `ik/arm-angle-sweep` (one pose at all 628 arm angles of the safety
+//! layer's search, its arm-angle-free part once: ArmModel::ik_pose + PoseIk::solve), on the
+//! shipped robot over a fixed set of in-limit poses.
 
 use std::hint::black_box;
 use std::path::Path;
@@ -44,6 +46,19 @@ fn kinematics(c: &mut Criterion) {
                 black_box(*phi),
                 &configurations[(i + 1) & 255],
             ))
+        })
+    });
+    let mut i = 0;
+    c.bench_function("ik/arm-angle-sweep", |b| {
+        b.iter(|| {
+            i = (i + 1) & 255;
+            let near = &configurations[(i + 1) & 255];
+            let Ok(pose) = arm.ik_pose(black_box(&targets[i].0)) else {
+                return 0;
+            };
+            (-314..314)
+                .filter(|k: &i32| pose.solve(f64::from(*k) * 0.01, near).is_ok())
+                .count()
         })
     });
 }
