@@ -26,8 +26,8 @@ fn every_file_in_configs_parses_validates_and_loads_its_robot() {
         seen += 1;
     }
     assert!(
-        seen >= 8,
-        "default, all-inputs, paper, smoke and four ablations: saw {seen}"
+        seen >= 9,
+        "default, all-inputs, paper, smoke and five ablations: saw {seen}"
     );
 }
 
@@ -120,16 +120,7 @@ fn every_config_differs_from_the_file_it_extends_in_exactly_the_keys_its_header_
             );
         }
     }
-    assert_eq!(
-        ablations, 4,
-        "Table 8's ablations but quat_rev's, whose row is default.toml"
-    );
-    // Table 8's quat_rev row: all-inputs.toml without quat_rev is default.toml itself.
-    let default = TrainConfig::load(&root().join("configs/default.toml")).unwrap();
-    let mut all = TrainConfig::load(&root().join("configs/all-inputs.toml")).unwrap();
-    assert!(all.env.observation.quat_rev && !default.env.observation.quat_rev);
-    all.env.observation.quat_rev = false;
-    assert!(differing_keys(&all, &default).is_empty());
+    assert_eq!(ablations, 5, "Table 8's five ablations");
 }
 
 #[test]
@@ -138,6 +129,7 @@ fn the_ablations_switch_off_the_groups_table_8_names() {
         ("no-jinfo", 42),
         ("no-rlim", 54),
         ("no-thetatar", 48),
+        ("no-quatrev", 51),
         ("no-constant", 55),
     ] {
         let c = TrainConfig::load(&root().join(format!("configs/ablation-{name}.toml"))).unwrap();

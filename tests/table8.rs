@@ -4,14 +4,15 @@
 
 use std::path::{Path, PathBuf};
 
-use dual_arm_env::config::Scenario;
+use dual_arm_env::config::{CIndxScale, Scenario};
 use dual_arm_env::observation::ObservationSpec;
 use dual_arm_sac::evaluate::{EvalOptions, PlannerKind, Table8Row, evaluate, table8};
 use dual_arm_sac::train::{TrainConfig, TrainOptions, train};
 
 const TASKS: usize = 6;
 
-/// smoke.toml with all inputs, as Table 8's base (default.toml leaves quat_rev out).
+/// smoke.toml with all inputs, as Table 8's base (default.toml leaves quat_rev out; its softened
+/// C_indx stays: a table compares runs of one encoding, whichever it is).
 fn smoke() -> TrainConfig {
     let mut config =
         TrainConfig::load(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("configs/smoke.toml"))
@@ -155,10 +156,21 @@ fn runs_that_are_no_row_or_draw_other_tasks_are_refused() {
     let mut other_tasks = smoke();
     other_tasks.env.task_joint_ranges_deg = None;
     let other_tasks = run("other-tasks", other_tasks);
-    let err = table8(&[all, other_tasks], TASKS, 0, &fresh_dir("out-3"))
+    let err = table8(&[all.clone(), other_tasks], TASKS, 0, &fresh_dir("out-3"))
         .unwrap_err()
         .to_string();
     assert!(err.contains("draws other Table 5 tasks"), "{err}");
+
+    let mut other_encoding = smoke();
+    other_encoding.env.observation.c_indx_scale = CIndxScale::Linear;
+    let other_encoding = run("other-encoding", other_encoding);
+    let err = table8(&[all, other_encoding], TASKS, 0, &fresh_dir("out-5"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("(env.observation.c_indx_scale differ)"),
+        "{err}"
+    );
 
     assert!(table8(&[], TASKS, 0, &fresh_dir("out-4")).is_err());
 }
@@ -177,10 +189,9 @@ fn the_shipped_table_8_runs_are_one_row_each_and_re_evaluate_on_a_fresh_clone() 
         root.join("ablation-no-jinfo-seed1"),
         root.join("ablation-no-thetatar"),
         root.join("ablation-no-thetatar-seed1"),
-        // The quat_rev row is the default's: default.toml is all-inputs.toml without quat_rev.
-        root.join("default-cpu"),
-        root.join("default-cpu-seed1"),
-        root.join("default-cpu-seed2"),
+        root.join("ablation-no-quatrev"),
+        root.join("ablation-no-quatrev-seed1"),
+        root.join("ablation-no-quatrev-seed2"),
     ];
     let table = table8(&runs, TASKS, 0, &fresh_dir("shipped")).unwrap();
     let rows: Vec<(Table8Row, usize)> = table.lines.iter().map(|l| (l.row, l.runs)).collect();

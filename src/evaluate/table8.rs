@@ -23,7 +23,7 @@ pub enum Table8Row {
     NoRlim,
     /// Without θ_tar.
     NoThetatar,
-    /// Without quat_rev (`configs/default.toml`).
+    /// Without quat_rev (`configs/ablation-no-quatrev.toml`).
     NoQuatrev,
     /// Without the reward's constant term.
     NoConstant,
@@ -42,7 +42,7 @@ impl Table8Row {
         Table8Row::All,
     ];
 
-    /// The row's name, as in `configs/ablation-<name>.toml` (the quat_rev row: default.toml).
+    /// The row's name, as in `configs/ablation-<name>.toml`.
     pub fn name(self) -> &'static str {
         match self {
             Table8Row::NoJinfo => "no-jinfo",
@@ -199,6 +199,52 @@ pub fn lines_of(runs: &[Table8Run]) -> Vec<Table8Line> {
         .collect()
 }
 
+/// The observation's encodings, which no Table 8 row switches: the runs of one table share them,
+/// or a row's difference would mix its input with an encoding.
+fn encodings(env: &EnvConfig) -> Encodings {
+    let o = &env.observation;
+    [
+        ("env.observation.pos_vec", format!("{:?}", o.pos_vec)),
+        ("env.observation.quat_vec", format!("{:?}", o.quat_vec)),
+        ("env.observation.arc", format!("{:?}", o.arc)),
+        (
+            "env.observation.c_indx_scale",
+            format!("{:?}", o.c_indx_scale),
+        ),
+    ]
+}
+
+type Encodings = [(&'static str, String); 4];
+
+/// `run`'s encodings are the first run's (remembered in `first`), or an error naming the keys.
+fn same_encodings(
+    first: &mut Option<(PathBuf, Encodings)>,
+    run: &Path,
+    env: &EnvConfig,
+) -> Result<(), EvalError> {
+    let own = encodings(env);
+    match first {
+        None => *first = Some((run.to_path_buf(), own)),
+        Some((first, theirs)) if *theirs != own => {
+            let keys: Vec<&str> = own
+                .iter()
+                .zip(theirs.iter())
+                .filter(|(a, b)| a != b)
+                .map(|(a, _)| a.0)
+                .collect();
+            return Err(EvalError::Table8(format!(
+                "{} encodes the observation otherwise than {} ({} differ); Table 8 compares \
+                 runs of one base",
+                run.display(),
+                first.display(),
+                keys.join(", ")
+            )));
+        }
+        Some(_) => {}
+    }
+    Ok(())
+}
+
 /// Evaluates every run on the same `tasks` Table 5 tasks of `seed` (each run's own config,
 /// kinematic as configured), writes each run's evaluation to `out/<i>-<row>/` and the table to
 /// `out/results.md`, `out/results.json` and `out/table8.png`.
@@ -208,9 +254,11 @@ pub fn table8(runs: &[PathBuf], tasks: usize, seed: u64, out: &Path) -> Result<T
     }
     let mut evaluated = Vec::with_capacity(runs.len());
     let mut first_tasks = None;
+    let mut first_encodings = None;
     for (i, run) in runs.iter().enumerate() {
         let dir = super::resolve_checkpoint(run)?;
         let config = crate::train::TrainConfig::load(&dir.join("config.toml"))?;
+        same_encodings(&mut first_encodings, run, &config.env)?;
         let row = Table8Row::of(&config.env).map_err(|keys| {
             EvalError::Table8(format!(
                 "{}: {} off; a Table 8 run has at most one of J_info, R_lim, θ_tar, quat_rev and \
