@@ -130,16 +130,23 @@ impl ArmModel {
         let (l_se, l_ew) = (g.upper_arm_m, g.forearm_m);
         let along = (l_se * l_se + distance_m * distance_m - l_ew * l_ew) / (2.0 * distance_m);
         let s = g.shoulder.coords;
-        let roots = [g.elbow_theta0 + spread, g.elbow_theta0 - spread].map(|rad| {
-            let elbow = Angle::from_rad(rad);
-            let wrist_after_elbow =
-                g.elbow0.coords + rotate(&g.axes[3], elbow, &(g.wrist0 - g.elbow0));
-            ElbowRoot {
-                rad,
-                outside: distance_outside_mod_tau(rad, lower, upper),
-                zero_frame_t: frame(&(g.elbow0.coords - s), &(wrist_after_elbow - s)).transpose(),
-                elbow_rotation_t: rotation_matrix(&g.axes[3], elbow).transpose(),
-            }
+        let rads = [g.elbow_theta0 + spread, g.elbow_theta0 - spread];
+        let outside = rads.map(|r| distance_outside_mod_tau(r, lower, upper));
+        let best_outside = outside[0].min(outside[1]);
+        // Both roots compete only when both lie within the elbow's limits; the other one's
+        // frames are not built.
+        let roots = std::array::from_fn(|i| {
+            (outside[i] <= best_outside).then(|| {
+                let elbow = Angle::from_rad(rads[i]);
+                let wrist_after_elbow =
+                    g.elbow0.coords + rotate(&g.axes[3], elbow, &(g.wrist0 - g.elbow0));
+                ElbowRoot {
+                    rad: rads[i],
+                    zero_frame_t: frame(&(g.elbow0.coords - s), &(wrist_after_elbow - s))
+                        .transpose(),
+                    elbow_rotation_t: rotation_matrix(&g.axes[3], elbow).transpose(),
+                }
+            })
         });
         Ok(PoseIk {
             arm: self,
@@ -149,7 +156,6 @@ impl ArmModel {
             along,
             radius: (l_se * l_se - along * along).max(0.0).sqrt(),
             reference: self.reference_direction(&u),
-            best_outside: roots[0].outside.min(roots[1].outside),
             roots,
         })
     }
@@ -187,8 +193,6 @@ impl ArmModel {
 #[derive(Clone, Copy, Debug)]
 struct ElbowRoot {
     rad: f64,
-    /// How far outside joint 4's limits the root lies (0 inside).
-    outside: f64,
     /// The zero-joint frame [E0 − S, W4 − S], transposed, with joint 4 at this root.
     zero_frame_t: Matrix3<f64>,
     /// Joint 4's rotation at this root, transposed.
@@ -207,8 +211,8 @@ pub struct PoseIk<'a> {
     radius: f64,
     /// The unit direction ⟂ u towards the φ = 0 elbow.
     reference: Vector3<f64>,
-    roots: [ElbowRoot; 2],
-    best_outside: f64,
+    /// The elbow roots that compete (nearest joint 4's limits), in the order tried.
+    roots: [Option<ElbowRoot>; 2],
 }
 
 impl PoseIk<'_> {
@@ -221,11 +225,7 @@ impl PoseIk<'_> {
     fn solve_unchecked(&self, arm_angle_rad: f64, near: &[f64; 7]) -> Result<[f64; 7], IkError> {
         let mut best: Option<([f64; 7], f64)> = None;
         let mut error = None;
-        for root in &self.roots {
-            // Both roots compete only when both lie within the elbow's limits.
-            if root.outside > self.best_outside {
-                continue;
-            }
+        for root in self.roots.iter().flatten() {
             match self.solve_with_elbow(root, arm_angle_rad, near) {
                 Ok(q) => {
                     let cost = squared_distance(&q, near);

@@ -204,7 +204,8 @@ fn theta_tar_values(g: &GoalInput) -> [f64; 7] {
     })
 }
 
-/// One C_indx value from eq. 15's index c = 1 − g (g the gap d_curr − d_lim, m).
+/// One C_indx value from eq. 15's index c = 1 − g (g the gap d_curr − d_lim, m). c arrives
+/// clamped to [0, 2], so a gap beyond 1 m reads as 1 m here too.
 fn c_indx_value(c: f64, scale: CIndxScale) -> f64 {
     match scale {
         CIndxScale::Linear => c,
