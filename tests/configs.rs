@@ -249,11 +249,6 @@ fn broken_configs_fail_naming_the_file_and_the_key() {
             "self_collision",
         ),
         (
-            "bad-c-indx-softening.toml",
-            format!("{smoke}\n[env.observation]\nc_indx_softening_m = 0.0\n"),
-            "env.observation.c_indx_softening_m",
-        ),
-        (
             "bad-hindsight.toml",
             smoke.replace("[train]", "[train]\nhindsight_relabels = -1"),
             "hindsight_relabels",

@@ -164,27 +164,11 @@ fn runs_that_are_no_row_or_draw_other_tasks_are_refused() {
     let mut other_encoding = smoke();
     other_encoding.env.observation.c_indx_scale = CIndxScale::Linear;
     let other_encoding = run("other-encoding", other_encoding);
-    let err = table8(
-        &[all.clone(), other_encoding],
-        TASKS,
-        0,
-        &fresh_dir("out-5"),
-    )
-    .unwrap_err()
-    .to_string();
-    assert!(
-        err.contains("(env.observation.c_indx_scale, env.observation.c_indx_softening_m differ)"),
-        "{err}"
-    );
-
-    let mut other_softening = smoke();
-    other_softening.env.observation.c_indx_softening_m *= 2.0;
-    let other_softening = run("other-softening", other_softening);
-    let err = table8(&[all, other_softening], TASKS, 0, &fresh_dir("out-6"))
+    let err = table8(&[all, other_encoding], TASKS, 0, &fresh_dir("out-5"))
         .unwrap_err()
         .to_string();
     assert!(
-        err.contains("(env.observation.c_indx_softening_m differ)"),
+        err.contains("(env.observation.c_indx_scale differ)"),
         "{err}"
     );
 

@@ -142,10 +142,13 @@ pub enum CIndxScale {
     /// Eq. 15: 1 − g, clamped to [0, 2]: 1 cm of gap moves the input by 0.01.
     #[default]
     Linear,
-    /// 1 − g / (|g| + s) (eq. 15's index rewritten), in (0, 2), 1 at contact, 0.5 at the gap s
-    /// (`env.observation.c_indx_softening_m`): the last centimetres before a contact move it most.
+    /// 1 − g / (|g| + 5 cm) (eq. 15's index rewritten), in (0, 2), 1 at contact: 0.5 at 5 cm,
+    /// 0.2 at 20 cm, so the last centimetres before a contact move it most.
     Softened,
 }
+
+/// The gap of [`CIndxScale::Softened`] at which the index is 0.5 (m).
+pub const C_INDX_SOFTENING_M: f64 = 0.05;
 
 /// How T_vec's quat_vec scales the first short-arc slerp step q1 − q_curr
 /// (`env.observation.quat_vec`).
@@ -181,7 +184,7 @@ pub const QUAT_VEC_SOFTENING: f64 = 0.02;
 
 /// Observation groups of Table 3 (each can be switched off for the Table 8 ablations) and the
 /// scales of pos_vec and quat_vec.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ObservationGroups {
     /// S_curr: tool position, quaternion, φ/π (8) (default: true).
@@ -206,9 +209,6 @@ pub struct ObservationGroups {
     pub arc: ArcChoice,
     /// C_indx's encoding: `linear` (eq. 15) or `softened` (default: linear).
     pub c_indx_scale: CIndxScale,
-    /// The gap at which the softened C_indx is 0.5, m (default: 0.05, the length the runs
-    /// before this key was added were trained with).
-    pub c_indx_softening_m: f64,
 }
 
 impl Default for ObservationGroups {
@@ -225,7 +225,6 @@ impl Default for ObservationGroups {
             quat_vec: QuatVecScale::Step,
             arc: ArcChoice::Short,
             c_indx_scale: CIndxScale::Linear,
-            c_indx_softening_m: 0.05,
         }
     }
 }
@@ -604,10 +603,6 @@ impl EnvConfig {
     /// Checks every range; the error names the key and value.
     pub fn validate(&self) -> Result<(), ConfigValueError> {
         positive("cycle_s", self.cycle_s)?;
-        positive(
-            "observation.c_indx_softening_m",
-            self.observation.c_indx_softening_m,
-        )?;
         positive("action_pos_scale_m", self.action_pos_scale_m)?;
         positive("action_quat_scale", self.action_quat_scale)?;
         positive("action_arm_angle_scale", self.action_arm_angle_scale)?;

@@ -9,8 +9,8 @@ use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::config::{
-    ArcChoice, CIndxScale, ObservationGroups, POS_VEC_SOFTENING_M, PosVecScale, QUAT_VEC_SOFTENING,
-    QuatVecScale,
+    ArcChoice, C_INDX_SOFTENING_M, CIndxScale, ObservationGroups, POS_VEC_SOFTENING_M, PosVecScale,
+    QUAT_VEC_SOFTENING, QuatVecScale,
 };
 use crate::kinematics::{MarginTest, PoseGeometry};
 use crate::robot::JointLimits;
@@ -204,15 +204,14 @@ fn theta_tar_values(g: &GoalInput) -> [f64; 7] {
     })
 }
 
-/// One C_indx value from eq. 15's index c = 1 − g (g the gap d_curr − d_lim, m), `softening_m`
-/// the softened index's half-value gap. c arrives clamped to [0, 2], so a gap beyond 1 m reads
-/// as 1 m here too.
-fn c_indx_value(c: f64, scale: CIndxScale, softening_m: f64) -> f64 {
+/// One C_indx value from eq. 15's index c = 1 − g (g the gap d_curr − d_lim, m). c arrives
+/// clamped to [0, 2], so a gap beyond 1 m reads as 1 m here too.
+fn c_indx_value(c: f64, scale: CIndxScale) -> f64 {
     match scale {
         CIndxScale::Linear => c,
         CIndxScale::Softened => {
             let gap = 1.0 - c;
-            1.0 - gap / (gap.abs() + softening_m)
+            1.0 - gap / (gap.abs() + C_INDX_SOFTENING_M)
         }
     }
 }
@@ -405,13 +404,10 @@ impl ObservationSpec {
                 .collect();
             let names: Vec<&str> = names.iter().map(String::as_str).collect();
             let norm = match groups.c_indx_scale {
-                CIndxScale::Linear => "d_lim − d_curr + 1, clamped to [0, 2]".to_string(),
-                CIndxScale::Softened => format!(
-                    "1 − g / (|g| + {} m), g = d_curr − d_lim",
-                    groups.c_indx_softening_m
-                ),
+                CIndxScale::Linear => "d_lim − d_curr + 1, clamped to [0, 2]",
+                CIndxScale::Softened => "1 − g / (|g| + 0.05 m), g = d_curr − d_lim",
             };
-            add("c_indx", &names, &norm, 0.0, 2.0);
+            add("c_indx", &names, norm, 0.0, 2.0);
         }
         if groups.j_info {
             let names: Vec<String> = (1..=7).map(|i| format!("joint_limit_{i}")).collect();
@@ -478,7 +474,7 @@ impl ObservationSpec {
             input
                 .collision_indices
                 .iter()
-                .for_each(|&c| push(c_indx_value(c, g.c_indx_scale, g.c_indx_softening_m)));
+                .for_each(|&c| push(c_indx_value(c, g.c_indx_scale)));
         }
         if g.j_info {
             for i in 0..7 {
@@ -636,15 +632,9 @@ mod tests {
             (1.0, 1.0 - 1.0 / 1.05),
             (-0.01, 1.0 + 0.01 / 0.06),
         ] {
-            let got = c_indx_value(1.0 - gap, CIndxScale::Softened, 0.05);
+            let got = c_indx_value(1.0 - gap, CIndxScale::Softened);
             assert!((got - expected).abs() < 1e-12, "{gap}: {got} vs {expected}");
-            assert_eq!(c_indx_value(1.0 - gap, CIndxScale::Linear, 0.05), 1.0 - gap);
-        }
-        // Half at the configured length, whatever it is; a third at twice it.
-        for s in [0.025, 0.1] {
-            assert!((c_indx_value(1.0 - s, CIndxScale::Softened, s) - 0.5).abs() < 1e-12);
-            let third = c_indx_value(1.0 - 2.0 * s, CIndxScale::Softened, s);
-            assert!((third - 1.0 / 3.0).abs() < 1e-12, "{s}: {third}");
+            assert_eq!(c_indx_value(1.0 - gap, CIndxScale::Linear), 1.0 - gap);
         }
     }
 

@@ -6,7 +6,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use dual_arm_env::config::{CIndxScale, EnvConfig, Scenario};
+use dual_arm_env::config::{EnvConfig, Scenario};
 use plotters::prelude::*;
 use serde::Serialize;
 
@@ -211,18 +211,10 @@ fn encodings(env: &EnvConfig) -> Encodings {
             "env.observation.c_indx_scale",
             format!("{:?}", o.c_indx_scale),
         ),
-        (
-            "env.observation.c_indx_softening_m",
-            // Eq. 15's linear index does not read it.
-            match o.c_indx_scale {
-                CIndxScale::Linear => "unused".to_string(),
-                CIndxScale::Softened => o.c_indx_softening_m.to_string(),
-            },
-        ),
     ]
 }
 
-type Encodings = [(&'static str, String); 5];
+type Encodings = [(&'static str, String); 4];
 
 /// `run`'s encodings are the first run's (remembered in `first`), or an error naming the keys.
 fn same_encodings(
