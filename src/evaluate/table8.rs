@@ -6,7 +6,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use dual_arm_env::config::{EnvConfig, Scenario};
+use dual_arm_env::config::{EnvConfig, ObservationGroups, Scenario};
 use plotters::prelude::*;
 use serde::Serialize;
 
@@ -199,50 +199,45 @@ pub fn lines_of(runs: &[Table8Run]) -> Vec<Table8Line> {
         .collect()
 }
 
-/// The observation's encodings, which no Table 8 row switches: the runs of one table share them,
-/// or a row's difference would mix its input with an encoding.
-fn encodings(env: &EnvConfig) -> Encodings {
-    let o = &env.observation;
+/// The keys of the observation's encodings, which no Table 8 row switches, in which `a` and `b`
+/// differ: the runs of one table share them, or a row's difference would mix its input with an
+/// encoding.
+fn differing_encodings(a: &ObservationGroups, b: &ObservationGroups) -> Vec<&'static str> {
     [
-        ("env.observation.pos_vec", format!("{:?}", o.pos_vec)),
-        ("env.observation.quat_vec", format!("{:?}", o.quat_vec)),
-        ("env.observation.arc", format!("{:?}", o.arc)),
+        ("env.observation.pos_vec", a.pos_vec != b.pos_vec),
+        ("env.observation.quat_vec", a.quat_vec != b.quat_vec),
+        ("env.observation.arc", a.arc != b.arc),
         (
             "env.observation.c_indx_scale",
-            format!("{:?}", o.c_indx_scale),
+            a.c_indx_scale != b.c_indx_scale,
         ),
     ]
+    .into_iter()
+    .filter_map(|(key, differs)| differs.then_some(key))
+    .collect()
 }
-
-type Encodings = [(&'static str, String); 4];
 
 /// `run`'s encodings are the first run's (remembered in `first`), or an error naming the keys.
 fn same_encodings(
-    first: &mut Option<(PathBuf, Encodings)>,
+    first: &mut Option<(PathBuf, ObservationGroups)>,
     run: &Path,
     env: &EnvConfig,
 ) -> Result<(), EvalError> {
-    let own = encodings(env);
-    match first {
-        None => *first = Some((run.to_path_buf(), own)),
-        Some((first, theirs)) if *theirs != own => {
-            let keys: Vec<&str> = own
-                .iter()
-                .zip(theirs.iter())
-                .filter(|(a, b)| a != b)
-                .map(|(a, _)| a.0)
-                .collect();
-            return Err(EvalError::Table8(format!(
-                "{} encodes the observation otherwise than {} ({} differ); Table 8 compares \
-                 runs of one base",
-                run.display(),
-                first.display(),
-                keys.join(", ")
-            )));
-        }
-        Some(_) => {}
+    let Some((first_run, theirs)) = first else {
+        *first = Some((run.to_path_buf(), env.observation));
+        return Ok(());
+    };
+    let keys = differing_encodings(&env.observation, theirs);
+    if keys.is_empty() {
+        return Ok(());
     }
-    Ok(())
+    Err(EvalError::Table8(format!(
+        "{} encodes the observation otherwise than {} ({} differ); Table 8 compares runs of one \
+         base",
+        run.display(),
+        first_run.display(),
+        keys.join(", ")
+    )))
 }
 
 /// Evaluates every run on the same `tasks` Table 5 tasks of `seed` (each run's own config,
