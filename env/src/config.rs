@@ -479,6 +479,9 @@ pub struct EnvConfig {
     pub max_steps: usize,
     /// Half width of the collision-prone zone |y| ≤ w (default: 0.20 m).
     pub collision_prone_half_width_m: f64,
+    /// Share of a `random` run's training rounds drawn from the collision-prone sampler instead
+    /// (default: 0); with `moving_target.share` and `pick_place.share`, at most 1 in all.
+    pub collision_prone_share: f64,
     /// The `moving-target` scenario's target paths.
     pub moving_target: MovingTargetConfig,
     /// The `pick-place` scenario's cell.
@@ -522,6 +525,7 @@ impl Default for EnvConfig {
             self_collision: SelfCollisionResponse::Hold,
             max_steps: 1000,
             collision_prone_half_width_m: 0.20,
+            collision_prone_share: 0.0,
             moving_target: MovingTargetConfig::default(),
             pick_place: PickPlaceConfig::default(),
             task_joint_ranges_deg: None,
@@ -657,6 +661,13 @@ impl EnvConfig {
             "pick_place.share",
             p.share,
             "must be in [0, 1] and sum with moving_target.share to at most 1",
+        )?;
+        check(
+            (0.0..=1.0).contains(&self.collision_prone_share)
+                && self.collision_prone_share + p.share + m.share <= 1.0,
+            "collision_prone_share",
+            self.collision_prone_share,
+            "must be in [0, 1] and sum with moving_target.share and pick_place.share to at most 1",
         )?;
         check(self.num_envs >= 1, "num_envs", self.num_envs, "must be ≥ 1")?;
         if let Some(ranges) = &self.task_joint_ranges_deg {

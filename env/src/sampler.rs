@@ -252,6 +252,22 @@ impl TaskSampler {
         moving.sample(robot, range, rng)
     }
 
+    /// A `collision-prone` task drawn with this sampler's keys whatever its scenario: the share
+    /// of collision-prone rounds in training (`env.collision_prone_share`).
+    pub fn sample_collision_prone(
+        &self,
+        robot: &DualArmRobot,
+        range: f64,
+        rng: &mut impl Rng,
+    ) -> Result<Task, TaskError> {
+        let prone = Self {
+            scenario: Scenario::CollisionProne,
+            cell: None,
+            ..self.clone()
+        };
+        prone.sample(robot, range, rng)
+    }
+
     /// A `pick-place` round's task drawn from this sampler's cell whatever its scenario: the
     /// share of pick-place rounds in training (`env.pick_place.share`).
     ///

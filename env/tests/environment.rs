@@ -1419,3 +1419,55 @@ fn a_non_finite_action_in_one_environment_steps_none_of_them() {
     actions[1][0][3] = 0.5;
     venv.step(&actions).unwrap();
 }
+
+#[test]
+fn a_collision_prone_share_draws_that_share_of_random_rounds_from_the_zone() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../configs/default.toml");
+    let (file, robot) = dual_arm_env::config_file::ConfigFile::load(&path).unwrap();
+    let (shipped, robot) = (file.env, Arc::new(robot));
+    let in_zone = |env: &DualArmEnv, w: f64| {
+        [ArmSide::Right, ArmSide::Left].iter().all(|&side| {
+            let arm = robot.arm(side);
+            let start = arm.fk(env.joints(side)).tool.translation.vector.y;
+            let target = env.target_tool(side).translation.vector.y;
+            start.abs() <= w && target.abs() <= w
+        })
+    };
+    let rounds = |config: &EnvConfig, n: usize| {
+        let mut env = DualArmEnv::new(Arc::clone(&robot), config, 5, 1.0).unwrap();
+        (0..n)
+            .map(|_| {
+                env.reset(1.0).unwrap();
+                in_zone(&env, 0.20)
+            })
+            .collect::<Vec<bool>>()
+    };
+    // The shipped share is 0: the random rounds that fall in the zone by chance.
+    assert_eq!(shipped.collision_prone_share, 0.0);
+    let base = rounds(&shipped, 200);
+    let base_in_zone = base.iter().filter(|&&r| r).count();
+    // Share 1: every round's start and target tools are in |y| ≤ 0.20 m.
+    let all = EnvConfig {
+        collision_prone_share: 1.0,
+        ..shipped.clone()
+    };
+    assert!(rounds(&all, 100).iter().all(|&r| r));
+    // Share 0.5: half the rounds from the zone plus the random ones that fall in it.
+    let half = EnvConfig {
+        collision_prone_share: 0.5,
+        ..shipped.clone()
+    };
+    let got = rounds(&half, 400).iter().filter(|&&r| r).count();
+    let p0 = base_in_zone as f64 / 200.0;
+    let expected = 400.0 * (0.5 + 0.5 * p0);
+    assert!(
+        (got as f64 - expected).abs() <= 50.0,
+        "{got} of 400 in the zone, expected ≈ {expected} (random rounds: {p0})"
+    );
+    // The share is of all rounds: with the others it may not exceed 1.
+    let mut over = half.clone();
+    over.moving_target.share = 0.3;
+    over.pick_place.share = 0.3;
+    let err = over.validate().unwrap_err().to_string();
+    assert!(err.contains("collision_prone_share"), "{err}");
+}

@@ -240,8 +240,9 @@ impl DualArmEnv {
         self.rng = rng;
     }
 
-    /// Starts a new round with a task sampled at S = `range`; with `moving_target.share` or
-    /// `pick_place.share` > 0, those shares of the rounds are moving-target or pick-place rounds.
+    /// Starts a new round with a task sampled at S = `range`; with `moving_target.share`,
+    /// `pick_place.share` or `collision_prone_share` > 0, those shares of the rounds are
+    /// moving-target, pick-place or collision-prone rounds.
     pub fn reset(&mut self, range: f64) -> Result<(), EnvError> {
         let scenario = self.config.scenario;
         let moving_share = self.config.moving_target.share;
@@ -255,11 +256,23 @@ impl DualArmEnv {
                     && self
                         .rng
                         .random_bool((pick_share / (1.0 - moving_share)).min(1.0))));
+        // Likewise among the random rounds that are neither, so that its share is of all rounds.
+        let prone_share = self.config.collision_prone_share;
+        let collision_prone = !moving
+            && !pick_place
+            && scenario == Scenario::Random
+            && prone_share > 0.0
+            && self
+                .rng
+                .random_bool((prone_share / (1.0 - moving_share - pick_share)).clamp(0.0, 1.0));
         let task = if moving && scenario != Scenario::MovingTarget {
             self.sampler
                 .sample_moving_target(&self.robot, range, &mut self.rng)?
         } else if pick_place {
             self.sampler.sample_pick_place(&mut self.rng)?
+        } else if collision_prone {
+            self.sampler
+                .sample_collision_prone(&self.robot, range, &mut self.rng)?
         } else {
             self.sampler.sample(&self.robot, range, &mut self.rng)?
         };
