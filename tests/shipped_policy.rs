@@ -38,12 +38,12 @@ fn the_shipped_default_policy_loads_and_runs_an_evaluation() {
 
 /// The README's Table 5 and Table 7 rows of `sac` (1 000 tasks, seed 0): success and
 /// self-collision (%).
-const README_TABLE_5: [f64; 2] = [96.9, 3.6];
-const README_TABLE_7: [f64; 2] = [93.9, 13.8];
+const README_TABLE_5: [f64; 2] = [95.7, 3.9];
+const README_TABLE_7: [f64; 2] = [94.4, 12.9];
 
 /// What another CPU's float rounding may move on a list of 1 000 tasks: a few tasks, far inside
 /// what a broken policy gives (random or mis-biased weights of the right shape reach almost no
-/// target) and inside the 8-point gap to eq. 15's 22.0–22.9 % that the README claims on Table 7.
+/// target) and inside the 9-point gap to eq. 15's 22.0–22.9 % that the README claims on Table 7.
 const MARGIN_PCT: f64 = 0.5;
 
 /// The shipped policy's success and self-collision on the README's Table 5 (random) and Table 7

@@ -1,11 +1,12 @@
 """Runs an exported bundle's ONNX policies (onnxruntime) on the Python environment.
 
 The bundle of `cargo run --release --bin export -- --checkpoint checkpoints/default-cpu --out
-bundle --onnx` holds `right.onnx` / `left.onnx` (observation [batch, 55] → tanh(mean) [batch, 8],
+bundle --onnx` holds `right.onnx` / `left.onnx` (observation [batch, 51] → tanh(mean) [batch, 8],
 the deterministic action) and the config it was trained with. This drives `parallel_env` rounds
-with them at fixed tolerances and task range (default: the final ones, 0.01 m / 0.2, S = 1), and
-reports each arm's reach rate and, for the arms that did not reach, their final errors and
-whether they ended held (the safety layer rejecting every step).
+with them on eq. 25's tasks (the training's collision-prone share off) at fixed tolerances and
+task range (default: the final ones, 0.01 m / 0.2, S = 1), and reports each arm's reach rate
+and, for the arms that did not reach, their final errors and whether they ended held (the
+safety layer rejecting every step).
 
     python python/examples/onnx_policy.py bundle --rounds 200
 """
@@ -43,7 +44,8 @@ def main(argv=None) -> int:
         "range_start": args.range,
         "range_final": args.range,
     }
-    overrides = {"curriculum": fixed}
+    # Table 5's draw: training's share of collision-prone rounds (default.toml's 0.25) off.
+    overrides = {"curriculum": fixed, "collision_prone_share": 0.0}
     if args.max_steps is not None:
         overrides["max_steps"] = args.max_steps
     env = dual_arm_env.parallel_env(str(args.bundle / "config.toml"), seed=args.seed, **overrides)
