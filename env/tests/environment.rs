@@ -1442,9 +1442,12 @@ fn a_collision_prone_share_draws_that_share_of_random_rounds_from_the_zone() {
             })
             .collect::<Vec<bool>>()
     };
-    // The shipped share is 0: the random rounds that fall in the zone by chance.
-    assert_eq!(shipped.collision_prone_share, 0.0);
-    let base = rounds(&shipped, 200);
+    // Share 0: the random rounds that fall in the zone by chance.
+    let none = EnvConfig {
+        collision_prone_share: 0.0,
+        ..shipped.clone()
+    };
+    let base = rounds(&none, 200);
     let base_in_zone = base.iter().filter(|&&r| r).count();
     // Share 1: every round's start and target tools are in |y| ≤ 0.20 m.
     let all = EnvConfig {
