@@ -163,11 +163,7 @@ impl TaskSampler {
     pub fn target_path(&self, robot: &DualArmRobot, task: &Task) -> Option<TargetPath> {
         let mut rng = ChaCha8Rng::seed_from_u64(hash_task(0x4d4f_5649_4e47, task));
         // Waypoints from the full eq. 25 ranges, drawn as the random scenario draws them.
-        let random = Self {
-            scenario: Scenario::Random,
-            cell: None,
-            ..self.clone()
-        };
+        let random = self.drawing(Scenario::Random);
         let mut right = vec![task.right.start_joints, task.right.target_joints];
         let mut left = vec![task.left.start_joints, task.left.target_joints];
         for _ in 0..EXTRA_WAYPOINTS {
@@ -236,6 +232,15 @@ impl TaskSampler {
         Err(self.error())
     }
 
+    /// This sampler's keys drawing `scenario` (without a pick-place cell).
+    fn drawing(&self, scenario: Scenario) -> Self {
+        Self {
+            scenario,
+            cell: None,
+            ..self.clone()
+        }
+    }
+
     /// A `moving-target` task drawn with this sampler's keys whatever its scenario: the share of
     /// moving-target rounds in training (`env.moving_target.share`).
     pub fn sample_moving_target(
@@ -244,12 +249,8 @@ impl TaskSampler {
         range: f64,
         rng: &mut impl Rng,
     ) -> Result<Task, TaskError> {
-        let moving = Self {
-            scenario: Scenario::MovingTarget,
-            cell: None,
-            ..self.clone()
-        };
-        moving.sample(robot, range, rng)
+        self.drawing(Scenario::MovingTarget)
+            .sample(robot, range, rng)
     }
 
     /// A `collision-prone` task drawn with this sampler's keys whatever its scenario: the share
@@ -260,12 +261,8 @@ impl TaskSampler {
         range: f64,
         rng: &mut impl Rng,
     ) -> Result<Task, TaskError> {
-        let prone = Self {
-            scenario: Scenario::CollisionProne,
-            cell: None,
-            ..self.clone()
-        };
-        prone.sample(robot, range, rng)
+        self.drawing(Scenario::CollisionProne)
+            .sample(robot, range, rng)
     }
 
     /// A `pick-place` round's task drawn from this sampler's cell whatever its scenario: the
