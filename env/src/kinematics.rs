@@ -162,11 +162,11 @@ impl MarginTest {
     }
 }
 
-/// Whether `x` lies in `[lo, hi]`, when it is farther than [`COS_BAND`] from both ends.
-fn clearly_in(x: f64, [lo, hi]: [f64; 2]) -> Option<bool> {
-    if lo > hi || x < lo - COS_BAND || x > hi + COS_BAND {
+/// Whether `x` lies in `[lo, hi]`, when it is farther than `band` from both ends.
+fn clearly_in(x: f64, [lo, hi]: [f64; 2], band: f64) -> Option<bool> {
+    if lo > hi || x < lo - band || x > hi + band {
         Some(false)
-    } else if x > lo + COS_BAND && x < hi - COS_BAND {
+    } else if x > lo + band && x < hi - band {
         Some(true)
     } else {
         None
@@ -185,59 +185,234 @@ impl PoseGeometry {
         limits: &JointLimits,
         test: &MarginTest,
     ) -> bool {
-        // A NaN margin counts as kept, as `f64::min` skips it in `margin_rad`'s callers.
-        let exact = || {
+        let fast = rotate_unnormalised(quat, &self.wrist_in_tool).and_then(|tool_to_wrist| {
+            self.clear_answer(position, &tool_to_wrist, test, &Band::KEEPS_MARGIN)
+        });
+        // Undecided (near a threshold, or NaN): the exact margin; a NaN margin counts as kept,
+        // as `f64::min` skips it in `margin_rad`'s callers.
+        fast.unwrap_or_else(|| {
             let m = self.margin_rad(position, quat, limits);
             m.is_nan() || m >= test.margin_rad
-        };
-        // The tool → wrist offset rotated by the quaternion (normalised on the way):
-        // v + w·t + u × t, t = 2 u × v / |q|².
-        let n2 = quat.iter().map(|c| c * c).sum::<f64>();
-        if n2.is_nan() || n2 <= 0.0 {
-            return exact();
-        }
-        let (u, v) = (Vector3::new(quat[1], quat[2], quat[3]), self.wrist_in_tool);
-        let t = (2.0 / n2) * u.cross(&v);
-        let tool_to_wrist = v + quat[0] * t + u.cross(&t);
+        })
+    }
+
+    /// The fast test of [`Self::keeps_margin`] from the tool position and the tool → wrist
+    /// offset (the end link rotated into the world frame): `Some` where every value it compares
+    /// is farther than `band` from its threshold, `None` (undecided) where one is not or is NaN.
+    fn clear_answer(
+        &self,
+        position: &Point3<f64>,
+        tool_to_wrist: &Vector3<f64>,
+        test: &MarginTest,
+        band: &Band,
+    ) -> Option<bool> {
         let axis = (position - self.shoulder) + tool_to_wrist;
         let d2 = axis.norm_squared();
         let (l1, l2) = (self.upper_arm_m, self.forearm_m);
         let cos4 = (d2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
-        if cos4.is_nan() || cos4.abs() >= 1.0 - COS_BAND {
+        if cos4.is_nan() || cos4.abs() >= 1.0 - band.cos {
             // Out of (or at the edge of) the elbow's reach, or NaN.
-            return exact();
+            return None;
         }
         if let Some([first, second]) = test.elbow {
-            match (clearly_in(cos4, first), clearly_in(cos4, second)) {
+            match (
+                clearly_in(cos4, first, band.cos),
+                clearly_in(cos4, second, band.cos),
+            ) {
                 (Some(true), _) | (_, Some(true)) => {}
-                (Some(false), Some(false)) => return false,
-                _ => return exact(),
+                (Some(false), Some(false)) => return Some(false),
+                _ => return None,
             }
         }
         let Some(threshold) = test.wrist_cos else {
-            return true;
+            return Some(true);
         };
         // cos(γ − β) = cos γ cos β + sin γ sin β, both angles in [0, π], with d = |axis| and
         // w = |wrist_in_tool| (the end link's length, which the rotation keeps):
         //   cos γ = e / (w d), e = (tool − wrist) · axis;  cos β = a / (2 l2 d), a = l2² + d² − l1²,
         // so cos(γ − β) = (e a + √((w² d² − e²)(4 l2² d² − a²))) / (2 l2 w d²): no √d needed.
         // |cos4| < 1 makes the shoulder–elbow–wrist triangle proper, so |cos β| < 1 here.
-        let w2 = v.norm_squared();
+        let w2 = self.wrist_in_tool.norm_squared();
         if w2.is_nan() || w2 <= 0.0 {
-            return exact();
+            return None;
         }
         let e = -tool_to_wrist.dot(&axis);
         let a = l2 * l2 + d2 - l1 * l1;
-        let sines = ((w2 * d2 - e * e).max(0.0) * (4.0 * l2 * l2 * d2 - a * a).max(0.0)).sqrt();
+        let (sin_gamma2, sin_beta2) = (w2 * d2 - e * e, 4.0 * l2 * l2 * d2 - a * a);
+        if sin_gamma2 < band.sine_square || sin_beta2 < band.sine_square {
+            return None;
+        }
+        let sines = (sin_gamma2.max(0.0) * sin_beta2.max(0.0)).sqrt();
         let cos_diff = (e * a + sines) / (2.0 * l2 * w2.sqrt() * d2);
-        if cos_diff > threshold + COS_BAND {
-            true
-        } else if cos_diff < threshold - COS_BAND {
-            false
+        if cos_diff > threshold + band.cos {
+            Some(true)
+        } else if cos_diff < threshold - band.cos {
+            Some(false)
         } else {
-            exact()
+            None
         }
     }
+
+    /// [`Self::keeps_margin`] at the [`SLERP_PATH_SAMPLES`] points of a straight tool path, the
+    /// position linear from `position` by `delta` and the orientation slerped from `q0` to `q1`
+    /// along the arc through `q1` as given: whether every point keeps the margin, stopping at the
+    /// first that does not. `sample(k)` gives point k's pose (k = 1..=N, t = k / N) as the caller
+    /// computes it, and the answer is `keeps_margin` at those poses exactly: each point is first
+    /// decided from a quadratic form of the slerp weights (one `sin_cos` per path instead of
+    /// N + 1 sines, no quaternion per point), with a band wider than the value's error against
+    /// `keeps_margin`'s own (~1e-14: [`Band::PATH`]); an undecided point is tested as
+    /// `keeps_margin` tests it.
+    pub fn path_keeps_margin(
+        &self,
+        path: &SlerpPath,
+        limits: &JointLimits,
+        test: &MarginTest,
+        sample: impl Fn(usize) -> (Point3<f64>, [f64; 4]),
+    ) -> bool {
+        let exactly = |k: usize| {
+            let (p, q) = sample(k);
+            self.keeps_margin(&p, &q, limits, test)
+        };
+        let Some(sweep) = path.wrist_sweep(&self.wrist_in_tool) else {
+            return (1..=SLERP_PATH_SAMPLES).all(exactly);
+        };
+        let n = SLERP_PATH_SAMPLES as f64;
+        (1..=SLERP_PATH_SAMPLES).all(|k| {
+            let t = k as f64 / n;
+            let position = path.position + path.delta * t;
+            sweep
+                .at(k)
+                .and_then(|w| self.clear_answer(&position, &w, test, &Band::PATH))
+                .unwrap_or_else(|| exactly(k))
+        })
+    }
+}
+
+/// Points sampled along a straight tool path by [`PoseGeometry::path_keeps_margin`].
+pub const SLERP_PATH_SAMPLES: usize = 32;
+
+/// How far from its threshold a value of the fast margin test must be to decide.
+#[derive(Clone, Copy, Debug)]
+struct Band {
+    /// In cosine.
+    cos: f64,
+    /// The least sin²γ · (w d)² and sin²β · (2 l2 d)² (m⁴) under the square root: nearer 0, a
+    /// rounding error of the squares moves the root by far more than their own error.
+    sine_square: f64,
+}
+
+impl Band {
+    /// [`PoseGeometry::keeps_margin`]'s own band.
+    const KEEPS_MARGIN: Self = Self {
+        cos: COS_BAND,
+        sine_square: f64::NEG_INFINITY,
+    };
+    /// The path test's band: its values differ from `keeps_margin`'s by rounding (~1e-14 in
+    /// cosine, the root's error under 1e-12 above `sine_square`), so 1e-9 more in cosine decides
+    /// only where `keeps_margin` decides the same way.
+    const PATH: Self = Self {
+        cos: COS_BAND + 1e-9,
+        sine_square: 1e-12,
+    };
+}
+
+/// A straight tool path: the position from `position` by `delta`, the orientation slerped from
+/// `q0` to `q1` (the arc through `q1` as given).
+#[derive(Clone, Copy, Debug)]
+pub struct SlerpPath {
+    pub position: Point3<f64>,
+    pub delta: Vector3<f64>,
+    pub q0: [f64; 4],
+    pub q1: [f64; 4],
+}
+
+impl SlerpPath {
+    /// The tool → wrist offsets of the path's points, or `None` where the arc is degenerate
+    /// (sin ω < 1e-9) or a value is not finite.
+    fn wrist_sweep(&self, wrist_in_tool: &Vector3<f64>) -> Option<WristSweep> {
+        let dot = dot4(&self.q0, &self.q1);
+        let omega = dot.clamp(-1.0, 1.0).acos();
+        if !omega.sin().is_finite() || omega.sin().abs() < 1e-9 {
+            return None;
+        }
+        // sin(j ω / N), j = 0..=N, by rotating (cos, sin) of ω / N: rounding adds ~1e-16 of
+        // angle per step, so each weight is within ~N · 1e-16 of the sine.
+        let (s1, c1) = (omega / SLERP_PATH_SAMPLES as f64).sin_cos();
+        let mut sines = [0.0; SLERP_PATH_SAMPLES + 1];
+        let (mut c, mut s) = (1.0, 0.0);
+        for v in sines.iter_mut().skip(1) {
+            (c, s) = (c * c1 - s * s1, s * c1 + c * s1);
+            *v = s;
+        }
+        let f = |q: &[f64; 4]| rotation_form(q, wrist_in_tool);
+        let sum: [f64; 4] = std::array::from_fn(|i| self.q0[i] + self.q1[i]);
+        let (f0, f1) = (f(&self.q0), f(&self.q1));
+        let sweep = WristSweep {
+            f0,
+            f1,
+            cross: f(&sum) - f0 - f1,
+            n00: dot4(&self.q0, &self.q0),
+            n11: dot4(&self.q1, &self.q1),
+            n01: 2.0 * dot,
+            sines,
+        };
+        let finite = [sweep.f0, sweep.f1, sweep.cross]
+            .iter()
+            .all(|v| v.iter().all(|c| c.is_finite()));
+        finite.then_some(sweep)
+    }
+}
+
+/// R(q) w along q = a q0 + b q1 (a = sin((1 − t) ω), b = sin(t ω): the slerp's weights up to
+/// the common 1 / sin ω that the normalisation takes out) as a quadratic form in (a, b).
+struct WristSweep {
+    f0: Vector3<f64>,
+    f1: Vector3<f64>,
+    /// The form's mixed term: F(q0 + q1) − F(q0) − F(q1).
+    cross: Vector3<f64>,
+    n00: f64,
+    n11: f64,
+    n01: f64,
+    sines: [f64; SLERP_PATH_SAMPLES + 1],
+}
+
+impl WristSweep {
+    /// The tool → wrist offset at point k (t = k / N), `None` where |q|² is not positive or
+    /// cancels: on an arc near a half-turn (q1 ≈ −q0) a q0 + b q1 is a small difference of
+    /// large terms, and the slerp itself is that ill-conditioned.
+    fn at(&self, k: usize) -> Option<Vector3<f64>> {
+        const MAX_CANCELLATION: f64 = 1e3;
+        let (a, b) = (self.sines[SLERP_PATH_SAMPLES - k], self.sines[k]);
+        let (aa, bb, ab) = (a * a * self.n00, b * b * self.n11, a * b * self.n01);
+        let n2 = aa + bb + ab;
+        (n2 > 0.0 && aa + bb + ab.abs() <= MAX_CANCELLATION * n2)
+            .then(|| (self.f0 * (a * a) + self.f1 * (b * b) + self.cross * (a * b)) / n2)
+    }
+}
+
+/// |q|² R(q̂) v for any quaternion q = [w, x, y, z] (q̂ = q / |q|): |q|² v + 2w (u × v) +
+/// 2 u × (u × v), u = (x, y, z); homogeneous of degree 2 in q.
+fn rotation_form(q: &[f64; 4], v: &Vector3<f64>) -> Vector3<f64> {
+    let u = Vector3::new(q[1], q[2], q[3]);
+    let uv = u.cross(v);
+    v * dot4(q, q) + uv * (2.0 * q[0]) + u.cross(&uv) * 2.0
+}
+
+/// R(q̂) v for a quaternion q = [w, x, y, z] normalised on the way (v + w·t + u × t, t = 2 u ×
+/// v / |q|²), `None` where |q|² is not positive or NaN.
+fn rotate_unnormalised(q: &[f64; 4], v: &Vector3<f64>) -> Option<Vector3<f64>> {
+    let n2 = dot4(q, q);
+    if n2.is_nan() || n2 <= 0.0 {
+        return None;
+    }
+    let u = Vector3::new(q[1], q[2], q[3]);
+    let t = (2.0 / n2) * u.cross(v);
+    Some(v + q[0] * t + u.cross(&t))
+}
+
+/// The dot product of two quaternions (or any four-vectors).
+pub(crate) fn dot4(a: &[f64; 4], b: &[f64; 4]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]
 }
 
 /// Forward kinematics of one arm at one configuration (world frame).
@@ -328,6 +503,71 @@ pub(crate) fn test_limits() -> JointLimits {
 mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
+
+    /// The path test answers as `keeps_margin` at each of its points does, on random straight
+    /// paths near and in the elbow's reach, arcs from 1e-8 rad to nearly a half-turn (short and
+    /// long), and margins that most paths keep or most do not.
+    #[test]
+    fn path_keeps_margin_answers_as_keeps_margin_at_every_point() {
+        let geometry = PoseGeometry {
+            shoulder: Point3::new(0.1, -0.25, 1.0),
+            wrist_in_tool: Vector3::new(0.0, 0.02, -0.12),
+            upper_arm_m: 0.35,
+            forearm_m: 0.3,
+        };
+        let limits = test_limits();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let unit = |rng: &mut rand_chacha::ChaCha8Rng| {
+            let v = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0));
+            v / v.norm()
+        };
+        let mut counts = [0usize; 2];
+        for margin in [0.0, 5.0 * PI / 180.0, 0.3, 1.0] {
+            let test = MarginTest::new(&limits, margin);
+            for i in 0..40_000 {
+                let position = geometry.shoulder + unit(&mut rng) * rng.random_range(0.2..0.7);
+                let delta = unit(&mut rng) * rng.random_range(0.0..0.5);
+                let q0 =
+                    UnitQuaternion::from_scaled_axis(unit(&mut rng) * rng.random_range(0.0..PI));
+                let angle = [1e-8, 1e-4, 0.01, 0.3, 1.5, 3.0, PI - 1e-6][i % 7];
+                let turn = UnitQuaternion::from_scaled_axis(unit(&mut rng) * angle);
+                let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+                let (a, b) = (q0.into_inner(), (turn * q0).into_inner());
+                let q0 = [a.w, a.i, a.j, a.k];
+                let q1 = [b.w, b.i, b.j, b.k].map(|c| sign * c);
+                // The arc sampled from scratch at t = k / N.
+                let omega = dot4(&q0, &q1).clamp(-1.0, 1.0).acos();
+                let sample = |k: usize| {
+                    let t = k as f64 / SLERP_PATH_SAMPLES as f64;
+                    let (w0, w1) = if omega.sin().abs() < 1e-9 {
+                        (1.0 - t, t)
+                    } else {
+                        (((1.0 - t) * omega).sin(), (t * omega).sin())
+                    };
+                    let q: [f64; 4] = std::array::from_fn(|c| w0 * q0[c] + w1 * q1[c]);
+                    let n = dot4(&q, &q).sqrt();
+                    (position + delta * t, q.map(|c| c / n))
+                };
+                let expected = (1..=SLERP_PATH_SAMPLES).all(|k| {
+                    let (p, q) = sample(k);
+                    geometry.keeps_margin(&p, &q, &limits, &test)
+                });
+                let path = SlerpPath {
+                    position,
+                    delta,
+                    q0,
+                    q1,
+                };
+                assert_eq!(
+                    geometry.path_keeps_margin(&path, &limits, &test, sample),
+                    expected,
+                    "{path:?} margin {margin}"
+                );
+                counts[usize::from(expected)] += 1;
+            }
+        }
+        assert!(counts[0] > 20_000 && counts[1] > 20_000, "{counts:?}");
+    }
 
     /// The cosine test answers as `margin_rad ≥ m` on random poses (in and out of reach), for
     /// margins from negative to beyond either joint's range.

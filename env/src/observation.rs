@@ -12,7 +12,7 @@ use crate::config::{
     ArcChoice, C_INDX_SOFTENING_M, CIndxScale, ObservationGroups, POS_VEC_SOFTENING_M, PosVecScale,
     QUAT_VEC_SOFTENING, QuatVecScale,
 };
-use crate::kinematics::{MarginTest, PoseGeometry};
+use crate::kinematics::{MarginTest, PoseGeometry, SLERP_PATH_SAMPLES, SlerpPath, dot4};
 use crate::robot::JointLimits;
 
 /// The full observation length of Table 3.
@@ -128,7 +128,7 @@ pub struct GoalInput<'a> {
 }
 
 /// Tool poses checked along a straight path to the target by [`ArcChoice::Feasible`].
-pub const ARC_PATH_SAMPLES: usize = 32;
+pub const ARC_PATH_SAMPLES: usize = SLERP_PATH_SAMPLES;
 /// The margin to joint 4's and joint 6's limits that [`ArcChoice::Feasible`] asks of a straight
 /// path (5°; chosen on 3 000 Table 5 tasks of seeds 1–3 among 0°, 5°, 10°: docs/experiments.md,
 /// session 15).
@@ -142,9 +142,15 @@ fn straight_path_keeps_margin(g: &GoalInput, q_end: &[f64; 4]) -> bool {
     let slerp = Slerp::new(&g.tool_quat, q_end);
     let test = MarginTest::new(g.limits, ARC_MARGIN_RAD);
     let d = g.target_position - g.tool_position;
-    slerp.path_samples().all(|(t, q)| {
-        let p = g.tool_position + d * t;
-        g.geometry.keeps_margin(&p, &q, g.limits, &test)
+    let path = SlerpPath {
+        position: g.tool_position,
+        delta: d,
+        q0: g.tool_quat,
+        q1: *q_end,
+    };
+    g.geometry.path_keeps_margin(&path, g.limits, &test, |k| {
+        let (t, q) = slerp.path_sample(k);
+        (g.tool_position + d * t, q)
     })
 }
 
@@ -230,10 +236,6 @@ fn index_of(limits: &JointLimits, i: usize, theta: f64) -> f64 {
     )
 }
 
-fn dot4(a: &[f64; 4], b: &[f64; 4]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]
-}
-
 /// Slerp from `q0` toward `q1` by fraction `t`, along the arc through `q1` as given (no sign
 /// flip: pass `q1` or `−q1` to choose the short or the long arc).
 pub fn slerp_along(q0: &[f64; 4], q1: &[f64; 4], t: f64) -> [f64; 4] {
@@ -276,28 +278,21 @@ impl Slerp {
         }
     }
 
-    /// The [`ARC_PATH_SAMPLES`] points at t = k / n, k = 1..=n, each as [`Self::at`] gives it
-    /// (bit for bit), from n + 1 sines instead of 2n: both weights, sin((1 − t) ω) and sin(t ω),
-    /// are some sin(j ω / n).
-    fn path_samples(&self) -> impl Iterator<Item = (f64, [f64; 4])> + '_ {
-        const N: usize = ARC_PATH_SAMPLES;
-        let n = N as f64;
-        let degenerate = self.degenerate();
-        let mut sines = [0.0; N + 1];
-        if !degenerate {
-            for (j, s) in sines.iter_mut().enumerate() {
-                *s = (j as f64 / n * self.omega).sin();
-            }
-        }
-        (1..=N).map(move |k| {
-            let t = k as f64 / n;
-            let q = if degenerate {
-                self.combine(1.0 - t, t)
-            } else {
-                self.combine(sines[N - k] / self.sin_omega, sines[k] / self.sin_omega)
-            };
-            (t, q)
-        })
+    /// Point k of the [`ARC_PATH_SAMPLES`] points at t = k / n, k = 1..=n: (t, [`Self::at`]
+    /// (t)), its weights written as sin(j ω / n), the form the arc rule has always sampled.
+    fn path_sample(&self, k: usize) -> (f64, [f64; 4]) {
+        let n = ARC_PATH_SAMPLES as f64;
+        let t = k as f64 / n;
+        let q = if self.degenerate() {
+            self.combine(1.0 - t, t)
+        } else {
+            let sine = |j: usize| (j as f64 / n * self.omega).sin();
+            self.combine(
+                sine(ARC_PATH_SAMPLES - k) / self.sin_omega,
+                sine(k) / self.sin_omega,
+            )
+        };
+        (t, q)
     }
 
     /// w0 q0 + w1 q1, normalised.
