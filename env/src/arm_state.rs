@@ -62,8 +62,13 @@ impl ArmState {
 
     /// Moves the arm to `joints`, keeping the tool quaternion's sign continuous.
     pub fn set_joints(&mut self, arm: &ArmModel, joints: &[f64; 7]) {
+        self.set_joints_with_fk(arm, joints, arm.fk(joints));
+    }
+
+    /// [`Self::set_joints`] with `fk` = `arm.fk(joints)` already computed.
+    pub fn set_joints_with_fk(&mut self, arm: &ArmModel, joints: &[f64; 7], fk: ArmFk) {
         self.joints = *joints;
-        self.fk = arm.fk(joints);
+        self.fk = fk;
         self.quat = continuous_sign(quat_array(&self.fk.tool.rotation), Some(&self.quat));
         self.arm_angle_rad = arm.arm_angle(joints);
     }

@@ -245,6 +245,14 @@ impl PoseIk<'_> {
         }
     }
 
+    /// The elbow point's offset from the shoulder point in the solution at `arm_angle_rad`: on
+    /// its circle about u, swivelled by φ from the reference plane (the same for both roots).
+    pub fn elbow_offset(&self, arm_angle_rad: f64) -> Vector3<f64> {
+        let (u, n) = (&self.u, &self.reference);
+        let swivel = Angle::from_rad(arm_angle_rad);
+        u * self.along + (n * swivel.cos + u.cross(n) * swivel.sin) * self.radius
+    }
+
     /// Shoulder and wrist for one elbow root; the best shoulder and wrist branches.
     fn solve_with_elbow(
         &self,
@@ -253,10 +261,7 @@ impl PoseIk<'_> {
         near: &[f64; 7],
     ) -> Result<[f64; 7], IkError> {
         let g = &self.arm.srs;
-        let (u, n) = (&self.u, &self.reference);
-        // Elbow point on its circle about u, swivelled by φ from the reference plane.
-        let swivel = Angle::from_rad(arm_angle_rad);
-        let to_elbow = u * self.along + (n * swivel.cos + u.cross(n) * swivel.sin) * self.radius;
+        let to_elbow = self.elbow_offset(arm_angle_rad);
         // The shoulder rotation takes (E0 − S, W4 − S) to (E − S, W − S).
         let shoulder_rotation = frame(&to_elbow, &self.wrist_from_shoulder) * root.zero_frame_t;
         let wrist_rotation = root.elbow_rotation_t * shoulder_rotation.transpose() * self.motion;

@@ -84,6 +84,16 @@ pub(crate) struct Proposal {
     pub events: Events,
 }
 
+/// Both arms' moves for one cycle, with what stage 7 computed at the joints they move to: their
+/// forward kinematics and pair distances (the kinematic mode moves there exactly and reuses them).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Resolution {
+    pub proposals: [Proposal; 2],
+    /// [right, left] at the proposals' joints.
+    pub fk: [ArmFk; 2],
+    pub distances: PairDistances,
+}
+
 /// The safety layer over one cycle: the robot, the env config and both arms as they are before
 /// the cycle.
 pub(crate) struct SafetyLayer<'a> {
@@ -98,14 +108,18 @@ pub(crate) struct SafetyLayer<'a> {
 impl SafetyLayer<'_> {
     /// Both arms' moves for this cycle: each command through stages 1–6 on its own, then
     /// self-collision on the two results together.
-    pub fn resolve(&self, commands: &[Command; 2]) -> [Proposal; 2] {
+    pub fn resolve(&self, commands: &[Command; 2]) -> Resolution {
         let mut proposals = ArmSide::BOTH.map(|side| match &commands[index(side)] {
             Command::Stay => self.hold(side, Events::default()),
             Command::Tool(action) => self.tool_proposal(side, action),
             Command::Joints(joints) => self.check_joints(side, *joints),
         });
-        self.resolve_self_collisions(&mut proposals);
-        proposals
+        let (fk, distances) = self.resolve_self_collisions(&mut proposals);
+        Resolution {
+            proposals,
+            fk,
+            distances,
+        }
     }
 
     fn arm(&self, side: ArmSide) -> &ArmModel {
@@ -204,9 +218,15 @@ impl SafetyLayer<'_> {
             return solution;
         }
         let steps = (ARM_ANGLE_SEARCH_RAD / ARM_ANGLE_SEARCH_STEP_RAD).round() as i32;
+        let too_far = self.elbow_out_of_step(side, pose);
         let mut within_limits = None;
         for k in (1..=steps).flat_map(|k| [k, -k]) {
             let phi = wrap_angle(arm_angle_rad + f64::from(k) * ARM_ANGLE_SEARCH_STEP_RAD);
+            // Once the nearest solution inside the limits is known, only a fit matters, and an
+            // arm angle whose elbow point lies out of one step's reach cannot fit.
+            if within_limits.is_some() && too_far(phi) {
+                continue;
+            }
             let Ok(s) = pose.solve(phi, current) else {
                 continue;
             };
@@ -221,6 +241,22 @@ impl SafetyLayer<'_> {
             Some(s) if !arm.within_limits(&solution) => s,
             _ => solution,
         }
+    }
+
+    /// Whether the solution at an arm angle certainly exceeds the joint-step limit, from its
+    /// elbow point alone: within the limit, joints 1–3 move the elbow point by at most
+    /// [`ArmModel::elbow_travel_bound_m`] (a solve costs ~50 times this test, and a search that
+    /// finds no fit solves at all 628 arm angles). The slack covers rounding and the loader's
+    /// 1e-9 m tolerance on the shoulder axes meeting.
+    fn elbow_out_of_step<'p>(&self, side: ArmSide, pose: &'p PoseIk) -> impl Fn(f64) -> bool + 'p {
+        let arm = self.arm(side);
+        let c = self.config;
+        let steps: [f64; 3] =
+            std::array::from_fn(|k| c.max_joint_step_rad() / c.joint_speed_weights[k]);
+        let reach = arm.elbow_travel_bound_m(steps) * (1.0 + 1e-9) + 1e-7;
+        let now = arm.fk(&self.current(side).joints);
+        let elbow_now = now.elbow - now.shoulder;
+        move |phi| (pose.elbow_offset(phi) - elbow_now).norm() > reach
     }
 
     /// Stages 4–6 on one arm's proposed joints: the reach limit, the joint limits, the joint
@@ -294,7 +330,11 @@ impl SafetyLayer<'_> {
     /// (`env.self_collision = "slide"`, [`Self::slide`]) or holds. Holding one arm can expose a
     /// collision of the other with the held pose, so this repeats until no moving arm is in a
     /// colliding pair (each arm slides at most once and is held at most once: at most five passes).
-    fn resolve_self_collisions(&self, proposals: &mut [Proposal; 2]) {
+    /// Returns the last pass's forward kinematics and distances, those of the final proposals.
+    fn resolve_self_collisions(
+        &self,
+        proposals: &mut [Proposal; 2],
+    ) -> ([ArmFk; 2], PairDistances) {
         let mut slid = [false; 2];
         loop {
             let fk_r = self.robot.right.fk(&proposals[0].joints);
@@ -325,7 +365,7 @@ impl SafetyLayer<'_> {
                 };
             }
             if !changed {
-                break;
+                return ([fk_r, fk_l], d);
             }
         }
     }
@@ -405,5 +445,111 @@ fn clamp_to_limits(arm: &ArmModel, joints: &mut [f64; 7]) {
     let l = arm.limits();
     for k in (0..7).filter(|&k| !l.continuous[k]) {
         joints[k] = joints[k].clamp(l.lower_rad[k], l.upper_rad[k]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use std::f64::consts::PI;
+    use std::path::Path;
+
+    /// The arm-angle search as first written: the IK solved at every arm angle, none skipped.
+    fn search_solving_every_arm_angle(
+        layer: &SafetyLayer,
+        side: ArmSide,
+        pose: &PoseIk,
+        arm_angle_rad: f64,
+        solution: [f64; 7],
+    ) -> [f64; 7] {
+        let arm = layer.arm(side);
+        let current = &layer.current(side).joints;
+        let fits = |s: &[f64; 7]| arm.within_limits(s) && layer.joint_step_ratio(current, s) <= 1.0;
+        if fits(&solution) {
+            return solution;
+        }
+        let limits = arm.limits();
+        if !limits.continuous[3]
+            && !(limits.lower_rad[3]..=limits.upper_rad[3]).contains(&solution[3])
+        {
+            return solution;
+        }
+        let steps = (ARM_ANGLE_SEARCH_RAD / ARM_ANGLE_SEARCH_STEP_RAD).round() as i32;
+        let mut within_limits = None;
+        for k in (1..=steps).flat_map(|k| [k, -k]) {
+            let phi = wrap_angle(arm_angle_rad + f64::from(k) * ARM_ANGLE_SEARCH_STEP_RAD);
+            let Ok(s) = pose.solve(phi, current) else {
+                continue;
+            };
+            if fits(&s) {
+                return s;
+            }
+            if within_limits.is_none() && arm.within_limits(&s) {
+                within_limits = Some(s);
+            }
+        }
+        match within_limits {
+            Some(s) if !arm.within_limits(&solution) => s,
+            _ => solution,
+        }
+    }
+
+    /// With the elbow test the search returns what solving every arm angle returns, on random
+    /// arms and commanded tool poses up to a few joint steps away (many with no arm angle that
+    /// fits: there the test skips most of the turn), with default.toml's joint-step weights.
+    #[test]
+    fn the_elbow_test_skips_only_arm_angles_that_cannot_fit() {
+        let robot = DualArmRobot::load(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/dual_arm.toml"),
+        )
+        .expect("shipped robot loads");
+        let config = EnvConfig {
+            max_joint_speed_rad_s: 41.25,
+            joint_speed_weights: [1.0, 3.0, 1.0, 3.0, 1.0, 3.0, 1.0],
+            ..EnvConfig::default()
+        };
+        let limits_m = config.collision_limits.as_array();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
+        let (mut searched, mut no_fit) = (0, 0);
+        for trial in 0..3_000 {
+            let side = ArmSide::BOTH[trial % 2];
+            let arm = robot.arm(side);
+            let l = arm.limits();
+            let joints: [f64; 7] =
+                std::array::from_fn(|k| rng.random_range(l.lower_rad[k]..l.upper_rad[k]));
+            let state = ArmState::new(arm, &joints, arm.fk(&joints).tool, &joints);
+            let arms = [state, state];
+            let layer = SafetyLayer {
+                robot: &robot,
+                config: &config,
+                limits_m: &limits_m,
+                arms: &arms,
+            };
+            let spread = [0.05, 0.2, 0.6][trial % 3];
+            let moved: [f64; 7] =
+                std::array::from_fn(|k| joints[k] + rng.random_range(-spread..spread));
+            let Ok(pose) = arm.ik_pose(&arm.fk(&moved).tool) else {
+                continue;
+            };
+            let phi = rng.random_range(-PI..PI);
+            let Ok(solution) = pose.solve(phi, &joints) else {
+                continue;
+            };
+            let expected = search_solving_every_arm_angle(&layer, side, &pose, phi, solution);
+            assert_eq!(
+                layer.search_arm_angle(side, &pose, phi, solution),
+                expected,
+                "{side:?} {joints:?} {moved:?} φ {phi}"
+            );
+            let fits =
+                arm.within_limits(&expected) && layer.joint_step_ratio(&joints, &expected) <= 1.0;
+            searched += usize::from(expected != solution || !fits);
+            no_fit += usize::from(!fits);
+        }
+        assert!(
+            searched > 2_000 && no_fit > 1_000,
+            "{searched} searched, {no_fit} without a fit"
+        );
     }
 }

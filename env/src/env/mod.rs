@@ -12,7 +12,7 @@ use rand_chacha::ChaCha8Rng;
 
 pub use crate::arm_state::target_joints_phi0;
 use crate::arm_state::{ArmState, index};
-use crate::collision::collision_indices;
+use crate::collision::{PairDistances, collision_indices};
 use crate::config::{EnvConfig, Scenario, SimMode};
 use crate::curriculum::Curriculum;
 pub use crate::error::EnvError;
@@ -24,7 +24,7 @@ use crate::pick_place::PickPlaceRound;
 use crate::reward::{DenseReward, dense_reward};
 use crate::robot::{ArmSide, DualArmRobot};
 pub use crate::safety::Events;
-use crate::safety::{Command, Proposal, SafetyLayer, pair_distances};
+use crate::safety::{Command, Proposal, Resolution, SafetyLayer, pair_distances};
 use crate::sampler::TaskSampler;
 pub use crate::snapshot::{ArmSnapshot, EnvSnapshot, MeasuredArm};
 pub use crate::step_result::{ArmStep, Observation, StepResult};
@@ -371,9 +371,10 @@ impl DualArmEnv {
                 Command::Stay
             }
         });
-        let proposals = self.safety_layer().resolve(&commands);
+        let resolution = self.safety_layer().resolve(&commands);
+        let proposals = resolution.proposals;
         let previous_tool = self.arms.map(|a| a.fk.tool.translation.vector);
-        self.move_arms(&proposals)?;
+        let moved_exactly = self.move_arms(&resolution)?;
         self.cycle_in_round += 1;
         let mut scores = self.score(&proposals, &previous_tool, active, curriculum);
         // No arm reaches a target that is still moving; the targets move after the cycle's
@@ -395,7 +396,8 @@ impl DualArmEnv {
             && self.pick_place.is_none_or(|r| r.done());
         let timed_out = !succeeded && self.cycle_in_round >= self.round_cycles();
         self.round_over = succeeded || timed_out;
-        let collision_indices = self.refresh_observations();
+        let distances = moved_exactly.then_some(resolution.distances);
+        let collision_indices = self.write_observations(distances);
         self.held = [0, 1].map(|i| active[i] && !proposals[i].moves);
         let arm_step = |i: usize| ArmStep {
             observation: self.observations[i],
@@ -431,15 +433,22 @@ impl DualArmEnv {
         }
     }
 
-    /// The arms to the safety layer's joints: set directly (`kinematic`), or tracked by the
-    /// rapier bodies for one cycle and set to what they measure (`dynamic`).
-    fn move_arms(&mut self, proposals: &[Proposal; 2]) -> Result<(), EnvError> {
+    /// The arms to the safety layer's joints: set directly (`kinematic`: returns true, the arms
+    /// are where `resolution` computed them), or tracked by the rapier bodies for one cycle and
+    /// set to what they measure (`dynamic`: false).
+    fn move_arms(&mut self, resolution: &Resolution) -> Result<bool, EnvError> {
+        let proposals = &resolution.proposals;
         match &mut self.world {
             None => {
                 for side in ArmSide::BOTH {
                     let i = index(side);
-                    self.arms[i].set_joints(self.robot.arm(side), &proposals[i].joints);
+                    self.arms[i].set_joints_with_fk(
+                        self.robot.arm(side),
+                        &proposals[i].joints,
+                        resolution.fk[i],
+                    );
                 }
+                return Ok(true);
             }
             Some(world) => {
                 let (measured_r, measured_l) =
@@ -455,7 +464,7 @@ impl DualArmEnv {
                 self.arms[1].set_joints(&self.robot.left, &measured_l);
             }
         }
-        Ok(())
+        Ok(false)
     }
 
     /// Each arm's reward (R_d, or the event penalty on a cycle with an event) and whether an
@@ -494,7 +503,14 @@ impl DualArmEnv {
 
     /// Recomputes both observations; returns both arms' collision indices.
     fn refresh_observations(&mut self) -> [[f64; 15]; 2] {
-        let d = pair_distances(&self.robot, &self.arms[0].fk, &self.arms[1].fk);
+        self.write_observations(None)
+    }
+
+    /// Both observations from the arms' pair distances (`None`: computed here); returns both
+    /// arms' collision indices.
+    fn write_observations(&mut self, distances: Option<PairDistances>) -> [[f64; 15]; 2] {
+        let d = distances
+            .unwrap_or_else(|| pair_distances(&self.robot, &self.arms[0].fk, &self.arms[1].fk));
         let per_arm = [d.for_right(), d.for_left()];
         let c = per_arm.map(|d| collision_indices(&d, &self.limits_m));
         for side in ArmSide::BOTH {

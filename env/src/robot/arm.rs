@@ -203,6 +203,18 @@ impl ArmModel {
         self.srs.upper_arm_m
     }
 
+    /// How far (m) the elbow point can move while joints 1–3 move by at most `steps` (rad):
+    /// each turns it about an axis through the shoulder point, so by at most its step times the
+    /// point's distance from that axis: |E − S| for joints 1 and 2, and for joint 3 (the
+    /// innermost, whose axis the point keeps its distance from) E0's distance from ω3, zero
+    /// where the upper arm lies on axis 3 as on an ideal SRS arm.
+    pub fn elbow_travel_bound_m(&self, steps: [f64; 3]) -> f64 {
+        let g = &self.srs;
+        let e = g.elbow0 - g.shoulder;
+        let off_axis3 = (e - g.axes[2] * g.axes[2].dot(&e)).norm();
+        g.upper_arm_m * (steps[0].abs() + steps[1].abs()) + off_axis3 * steps[2].abs()
+    }
+
     /// Elbow point → wrist point (m).
     pub fn forearm_length_m(&self) -> f64 {
         self.srs.forearm_m
