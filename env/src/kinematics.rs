@@ -209,7 +209,9 @@ impl PoseGeometry {
         let axis = (position - self.shoulder) + tool_to_wrist;
         let d2 = axis.norm_squared();
         let (l1, l2) = (self.upper_arm_m, self.forearm_m);
-        let cos4 = (d2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
+        // No division on the point's own values (the reciprocals are the geometry's, hoisted out
+        // of a path's loop): a rounding apart from margin_rad's, far inside the band.
+        let cos4 = (d2 - l1 * l1 - l2 * l2) * (0.5 / (l1 * l2));
         if cos4.is_nan() || cos4.abs() >= 1.0 - band.cos {
             // Out of (or at the edge of) the elbow's reach, or NaN.
             return None;
@@ -243,10 +245,12 @@ impl PoseGeometry {
             return None;
         }
         let sines = (sin_gamma2.max(0.0) * sin_beta2.max(0.0)).sqrt();
-        let cos_diff = (e * a + sines) / (2.0 * l2 * w2.sqrt() * d2);
-        if cos_diff > threshold + band.cos {
+        // cos(γ − β) = numerator / denominator, compared without the division (d2 > 0 here).
+        let numerator = e * a + sines;
+        let denominator = 2.0 * l2 * w2.sqrt() * d2;
+        if numerator > (threshold + band.cos) * denominator {
             Some(true)
-        } else if cos_diff < threshold - band.cos {
+        } else if numerator < (threshold - band.cos) * denominator {
             Some(false)
         } else {
             None
