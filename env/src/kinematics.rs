@@ -336,7 +336,8 @@ impl SlerpPath {
     fn wrist_sweep(&self, wrist_in_tool: &Vector3<f64>) -> Option<WristSweep> {
         let dot = dot4(&self.q0, &self.q1);
         let omega = dot.clamp(-1.0, 1.0).acos();
-        if !omega.sin().is_finite() || omega.sin().abs() < 1e-9 {
+        let sin_omega = omega.sin();
+        if !sin_omega.is_finite() || sin_omega.abs() < 1e-9 {
             return None;
         }
         // sin(j ω / N), j = 0..=N, by rotating (cos, sin) of ω / N: rounding adds ~1e-16 of

@@ -254,7 +254,7 @@ impl SafetyLayer<'_> {
         let steps: [f64; 3] =
             std::array::from_fn(|k| c.max_joint_step_rad() / c.joint_speed_weights[k]);
         let reach = arm.elbow_travel_bound_m(steps) * (1.0 + 1e-9) + 1e-7;
-        let now = arm.fk(&self.current(side).joints);
+        let now = &self.current(side).fk;
         let elbow_now = now.elbow - now.shoulder;
         move |phi| (pose.elbow_offset(phi) - elbow_now).norm() > reach
     }
