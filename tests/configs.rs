@@ -6,6 +6,7 @@ use std::process::Command;
 
 use dual_arm_env::DualArmRobot;
 use dual_arm_env::observation::ObservationSpec;
+use dual_arm_sac::evaluate::Table8Row;
 use dual_arm_sac::train::TrainConfig;
 
 fn root() -> PathBuf {
@@ -115,8 +116,8 @@ fn every_config_differs_from_the_file_it_extends_in_exactly_the_keys_its_header_
         if name.starts_with("ablation-") {
             ablations += 1;
             assert!(
-                base_path.ends_with("all-inputs.toml") && differing.len() == 1,
-                "{name} is all-inputs.toml with one key changed: {differing:?}"
+                base_path.ends_with("default.toml") && differing.len() == 1,
+                "{name} is default.toml with one key changed: {differing:?}"
             );
         }
     }
@@ -125,16 +126,21 @@ fn every_config_differs_from_the_file_it_extends_in_exactly_the_keys_its_header_
 
 #[test]
 fn the_ablations_switch_off_the_groups_table_8_names() {
-    for (name, dim) in [
-        ("no-jinfo", 42),
-        ("no-rlim", 54),
-        ("no-thetatar", 48),
-        ("no-quatrev", 51),
-        ("no-constant", 55),
+    // Table 3's 55 inputs, default.toml's 51 without quat_rev (4), less J_info (13), R_lim (1)
+    // or θ_tar (7); each ablation is its own Table 8 row.
+    for (name, dim, row) in [
+        ("no-jinfo", 38, Table8Row::NoJinfoNoQuatrev),
+        ("no-rlim", 50, Table8Row::NoRlimNoQuatrev),
+        ("no-thetatar", 44, Table8Row::NoThetatarNoQuatrev),
+        ("with-quatrev", 55, Table8Row::All),
+        ("no-constant", 51, Table8Row::NoConstantNoQuatrev),
     ] {
         let c = TrainConfig::load(&root().join(format!("configs/ablation-{name}.toml"))).unwrap();
         assert_eq!(c.sac.obs_dim, dim, "{name}");
+        assert_eq!(Table8Row::of(&c.env), Ok(row), "{name}");
     }
+    let default = TrainConfig::load(&root().join("configs/default.toml")).unwrap();
+    assert_eq!(Table8Row::of(&default.env), Ok(Table8Row::NoQuatrev));
 }
 
 #[test]

@@ -164,15 +164,54 @@ fn runs_that_are_no_row_or_draw_other_tasks_are_refused() {
     let mut other_encoding = smoke();
     other_encoding.env.observation.c_indx_scale = CIndxScale::Linear;
     let other_encoding = run("other-encoding", other_encoding);
-    let err = table8(&[all, other_encoding], TASKS, 0, &fresh_dir("out-5"))
-        .unwrap_err()
-        .to_string();
+    let err = table8(
+        &[all.clone(), other_encoding],
+        TASKS,
+        0,
+        &fresh_dir("out-5"),
+    )
+    .unwrap_err()
+    .to_string();
     assert!(
         err.contains("(env.observation.c_indx_scale differ)"),
         "{err}"
     );
+    // Another training task mix is another base too.
+    let mut other_mix = smoke();
+    other_mix.env.collision_prone_share = 0.0;
+    let other_mix = run("other-mix", other_mix);
+    let err = table8(&[all, other_mix], TASKS, 0, &fresh_dir("out-6"))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("(env.collision_prone_share differ)"), "{err}");
 
     assert!(table8(&[], TASKS, 0, &fresh_dir("out-4")).is_err());
+}
+
+/// default.toml's base leaves quat_rev out: it is the row without quat_rev, and an ablation of it
+/// sits beside the paper's row without the same group.
+#[test]
+fn on_default_tomls_base_an_ablation_is_the_papers_row_without_its_group() {
+    let mut base = smoke();
+    base.env.observation.quat_rev = false;
+    let mut no_rlim = base.clone();
+    no_rlim.env.observation.r_lim = false;
+    let runs = [run("default-no-rlim", no_rlim), run("default", base)];
+    let out = fresh_dir("out-7");
+    let table = table8(&runs, TASKS, 0, &out).unwrap();
+    let rows: Vec<(Table8Row, [f64; 3])> = table.lines.iter().map(|l| (l.row, l.paper)).collect();
+    assert_eq!(
+        rows,
+        [
+            (Table8Row::NoRlimNoQuatrev, [13.2, 11.7, 22.6]),
+            (Table8Row::NoQuatrev, [3.2, 13.5, 18.7])
+        ]
+    );
+    let md = std::fs::read_to_string(out.join("results.md")).unwrap();
+    assert!(
+        md.contains("| Network inputs without considering R_lmt (nor quat_rev) | 1 |"),
+        "{md}"
+    );
 }
 
 #[test]
@@ -183,15 +222,15 @@ fn the_shipped_table_8_runs_are_one_row_each_and_re_evaluate_on_a_fresh_clone() 
         root.join("all-inputs"),
         root.join("all-inputs-seed1"),
         root.join("all-inputs-seed2"),
-        root.join("ablation-no-constant"),
-        root.join("ablation-no-rlim"),
-        root.join("ablation-no-jinfo"),
-        root.join("ablation-no-jinfo-seed1"),
-        root.join("ablation-no-thetatar"),
-        root.join("ablation-no-thetatar-seed1"),
-        root.join("ablation-no-quatrev"),
-        root.join("ablation-no-quatrev-seed1"),
-        root.join("ablation-no-quatrev-seed2"),
+        root.join("all-inputs-no-constant"),
+        root.join("all-inputs-no-rlim"),
+        root.join("all-inputs-no-jinfo"),
+        root.join("all-inputs-no-jinfo-seed1"),
+        root.join("all-inputs-no-thetatar"),
+        root.join("all-inputs-no-thetatar-seed1"),
+        root.join("all-inputs-no-quatrev"),
+        root.join("all-inputs-no-quatrev-seed1"),
+        root.join("all-inputs-no-quatrev-seed2"),
     ];
     let table = table8(&runs, TASKS, 0, &fresh_dir("shipped")).unwrap();
     let rows: Vec<(Table8Row, usize)> = table.lines.iter().map(|l| (l.row, l.runs)).collect();

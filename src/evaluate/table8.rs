@@ -1,4 +1,4 @@
-//! Table 8: all 55 inputs and the five ablations (issue 29) on one Table 5 task list, in the
+//! Table 8: a base and its ablations (issue 29) on one Table 5 task list, in the
 //! paper's layout with the paper's numbers beside ours. Each run's row is read from its own
 //! `config.toml` (which input group or reward term is off), never from its name, and every run
 //! must draw the same tasks; rows with several runs (seeds) report their mean and min–max.
@@ -6,109 +6,164 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use dual_arm_env::config::{EnvConfig, ObservationGroups, Scenario};
+use dual_arm_env::config::{EnvConfig, Scenario};
 use plotters::prelude::*;
 use serde::Serialize;
 
 use super::results::create_dir;
 use super::{EvalError, EvalOptions, PlannerKind, PlannerSummary, evaluate};
 
-/// A row of Table 8: the input group or reward term the run trained without.
+/// A row of Table 8: the input group or reward term the run trained without. Two bases: all
+/// inputs (the paper's; `All` and one group off) and all but quat_rev (`default.toml`'s:
+/// `NoQuatrev`, and one more group off, `No…NoQuatrev`, beside the paper's row without that
+/// group, the nearest the paper measured).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Table8Row {
     /// Without J_info.
     NoJinfo,
+    /// Without J_info and quat_rev.
+    #[serde(rename = "no-jinfo-no-quatrev")]
+    NoJinfoNoQuatrev,
     /// Without R_lim.
     NoRlim,
+    /// Without R_lim and quat_rev.
+    #[serde(rename = "no-rlim-no-quatrev")]
+    NoRlimNoQuatrev,
     /// Without θ_tar.
     NoThetatar,
-    /// Without quat_rev (`configs/ablation-no-quatrev.toml`).
+    /// Without θ_tar and quat_rev.
+    #[serde(rename = "no-thetatar-no-quatrev")]
+    NoThetatarNoQuatrev,
+    /// Without quat_rev (`configs/default.toml`).
     NoQuatrev,
     /// Without the reward's constant term.
     NoConstant,
-    /// Everything on (`configs/all-inputs.toml`).
+    /// Without the reward's constant term and quat_rev.
+    #[serde(rename = "no-constant-no-quatrev")]
+    NoConstantNoQuatrev,
+    /// Everything on (`configs/all-inputs.toml`, `configs/ablation-with-quatrev.toml`).
     All,
 }
 
+/// The switches a Table 8 row turns off, as `EnvConfig` keys.
+const SWITCHES: [&str; 5] = [
+    "env.observation.j_info",
+    "env.observation.r_lim",
+    "env.observation.theta_tar",
+    "env.observation.quat_rev",
+    "env.reward.constant_term",
+];
+
 impl Table8Row {
-    /// The rows in the paper's order.
-    pub const ROWS: [Table8Row; 6] = [
+    /// The rows in the paper's order, each base's rows in the same places (default.toml's base
+    /// in quat_rev's).
+    pub const ROWS: [Table8Row; 10] = [
         Table8Row::NoJinfo,
+        Table8Row::NoJinfoNoQuatrev,
         Table8Row::NoRlim,
+        Table8Row::NoRlimNoQuatrev,
         Table8Row::NoThetatar,
+        Table8Row::NoThetatarNoQuatrev,
         Table8Row::NoQuatrev,
         Table8Row::NoConstant,
+        Table8Row::NoConstantNoQuatrev,
         Table8Row::All,
     ];
 
-    /// The row's name, as in `configs/ablation-<name>.toml`.
+    /// The row's name (`configs/ablation-<name>.toml` where one ablates default.toml).
     pub fn name(self) -> &'static str {
         match self {
             Table8Row::NoJinfo => "no-jinfo",
+            Table8Row::NoJinfoNoQuatrev => "no-jinfo-no-quatrev",
             Table8Row::NoRlim => "no-rlim",
+            Table8Row::NoRlimNoQuatrev => "no-rlim-no-quatrev",
             Table8Row::NoThetatar => "no-thetatar",
+            Table8Row::NoThetatarNoQuatrev => "no-thetatar-no-quatrev",
             Table8Row::NoQuatrev => "no-quatrev",
             Table8Row::NoConstant => "no-constant",
+            Table8Row::NoConstantNoQuatrev => "no-constant-no-quatrev",
             Table8Row::All => "all",
         }
     }
 
-    /// The row's label in the paper's Table 8.
+    /// The row's label: the paper's Table 8 label, "(nor quat_rev)" added on default.toml's base.
     pub fn paper_label(self) -> &'static str {
         match self {
             Table8Row::NoJinfo => "Network inputs without considering J_info",
+            Table8Row::NoJinfoNoQuatrev => {
+                "Network inputs without considering J_info (nor quat_rev)"
+            }
             Table8Row::NoRlim => "Network inputs without considering R_lmt",
+            Table8Row::NoRlimNoQuatrev => "Network inputs without considering R_lmt (nor quat_rev)",
             Table8Row::NoThetatar => "Network inputs without considering θ_tar",
+            Table8Row::NoThetatarNoQuatrev => {
+                "Network inputs without considering θ_tar (nor quat_rev)"
+            }
             Table8Row::NoQuatrev => "Network inputs without considering quat_rev",
             Table8Row::NoConstant => "Reward functions without considering the constant term",
+            Table8Row::NoConstantNoQuatrev => {
+                "Reward functions without considering the constant term (nor quat_rev)"
+            }
             Table8Row::All => "All network inputs and reward functions are considered",
         }
     }
 
-    /// The paper's Table 8: self-collision, joint limit, singularity (%).
+    /// The paper's Table 8: self-collision, joint limit, singularity (%); a row on default.toml's
+    /// base takes the paper's row without the same group.
     pub fn paper_pct(self) -> [f64; 3] {
         match self {
-            Table8Row::NoJinfo => [10.1, 6.3, 38.7],
-            Table8Row::NoRlim => [13.2, 11.7, 22.6],
-            Table8Row::NoThetatar => [2.4, 5.1, 21.8],
+            Table8Row::NoJinfo | Table8Row::NoJinfoNoQuatrev => [10.1, 6.3, 38.7],
+            Table8Row::NoRlim | Table8Row::NoRlimNoQuatrev => [13.2, 11.7, 22.6],
+            Table8Row::NoThetatar | Table8Row::NoThetatarNoQuatrev => [2.4, 5.1, 21.8],
             Table8Row::NoQuatrev => [3.2, 13.5, 18.7],
-            Table8Row::NoConstant => [18.4, 17.2, 43.7],
+            Table8Row::NoConstant | Table8Row::NoConstantNoQuatrev => [18.4, 17.2, 43.7],
             Table8Row::All => [1.6, 1.3, 7.4],
         }
     }
 
-    /// The row a run's environment belongs to: none or exactly one of J_info, R_lim, θ_tar,
-    /// quat_rev and the constant term off. Otherwise the switched-off keys, for the error.
+    /// The row a run's environment belongs to: none or one of J_info, R_lim, θ_tar, quat_rev and
+    /// the constant term off, or quat_rev and one other; every other group on. Otherwise the
+    /// switched-off keys, for the error.
     pub fn of(env: &EnvConfig) -> Result<Self, Vec<&'static str>> {
         let o = &env.observation;
-        let off: Vec<(Table8Row, &'static str)> = [
-            (o.j_info, Table8Row::NoJinfo, "env.observation.j_info"),
-            (o.r_lim, Table8Row::NoRlim, "env.observation.r_lim"),
-            (
-                o.theta_tar,
-                Table8Row::NoThetatar,
-                "env.observation.theta_tar",
-            ),
-            (o.quat_rev, Table8Row::NoQuatrev, "env.observation.quat_rev"),
-            (
-                env.reward.constant_term,
-                Table8Row::NoConstant,
-                "env.reward.constant_term",
-            ),
-            (o.s_curr, Table8Row::All, "env.observation.s_curr"),
-            (o.t_vec, Table8Row::All, "env.observation.t_vec"),
-            (o.c_indx, Table8Row::All, "env.observation.c_indx"),
-        ]
-        .into_iter()
-        .filter(|(on, _, _)| !on)
-        .map(|(_, row, key)| (row, key))
-        .collect();
-        match off.as_slice() {
-            [] => Ok(Table8Row::All),
-            [(row, _)] if *row != Table8Row::All => Ok(*row),
-            _ => Err(off.iter().map(|(_, key)| *key).collect()),
-        }
+        let switches = [
+            o.j_info,
+            o.r_lim,
+            o.theta_tar,
+            o.quat_rev,
+            env.reward.constant_term,
+        ];
+        let always_on = [
+            (o.s_curr, "env.observation.s_curr"),
+            (o.t_vec, "env.observation.t_vec"),
+            (o.c_indx, "env.observation.c_indx"),
+        ];
+        let off: Vec<&'static str> = SWITCHES
+            .iter()
+            .zip(switches)
+            .filter(|&(_, on)| !on)
+            .map(|(&key, _)| key)
+            .chain(always_on.iter().filter(|(on, _)| !on).map(|&(_, key)| key))
+            .collect();
+        let row = match off.as_slice() {
+            [] => Table8Row::All,
+            ["env.observation.j_info"] => Table8Row::NoJinfo,
+            ["env.observation.r_lim"] => Table8Row::NoRlim,
+            ["env.observation.theta_tar"] => Table8Row::NoThetatar,
+            ["env.observation.quat_rev"] => Table8Row::NoQuatrev,
+            ["env.reward.constant_term"] => Table8Row::NoConstant,
+            ["env.observation.j_info", "env.observation.quat_rev"] => Table8Row::NoJinfoNoQuatrev,
+            ["env.observation.r_lim", "env.observation.quat_rev"] => Table8Row::NoRlimNoQuatrev,
+            ["env.observation.theta_tar", "env.observation.quat_rev"] => {
+                Table8Row::NoThetatarNoQuatrev
+            }
+            ["env.observation.quat_rev", "env.reward.constant_term"] => {
+                Table8Row::NoConstantNoQuatrev
+            }
+            _ => return Err(off),
+        };
+        Ok(row)
     }
 }
 
@@ -199,17 +254,30 @@ pub fn lines_of(runs: &[Table8Run]) -> Vec<Table8Line> {
         .collect()
 }
 
-/// The keys of the observation's encodings, which no Table 8 row switches, in which `a` and `b`
-/// differ: the runs of one table share them, or a row's difference would mix its input with an
-/// encoding.
-fn differing_encodings(a: &ObservationGroups, b: &ObservationGroups) -> Vec<&'static str> {
+/// The keys of the observation's encodings and of the training task mix, which no Table 8 row
+/// switches, in which `a` and `b` differ: the runs of one table share them, or a row's difference
+/// would mix its input with an encoding or another training distribution.
+fn differing_encodings(a: &EnvConfig, b: &EnvConfig) -> Vec<&'static str> {
+    let (oa, ob) = (&a.observation, &b.observation);
     [
-        ("env.observation.pos_vec", a.pos_vec != b.pos_vec),
-        ("env.observation.quat_vec", a.quat_vec != b.quat_vec),
-        ("env.observation.arc", a.arc != b.arc),
+        ("env.observation.pos_vec", oa.pos_vec != ob.pos_vec),
+        ("env.observation.quat_vec", oa.quat_vec != ob.quat_vec),
+        ("env.observation.arc", oa.arc != ob.arc),
         (
             "env.observation.c_indx_scale",
-            a.c_indx_scale != b.c_indx_scale,
+            oa.c_indx_scale != ob.c_indx_scale,
+        ),
+        (
+            "env.collision_prone_share",
+            a.collision_prone_share != b.collision_prone_share,
+        ),
+        (
+            "env.moving_target.share",
+            a.moving_target.share != b.moving_target.share,
+        ),
+        (
+            "env.pick_place.share",
+            a.pick_place.share != b.pick_place.share,
         ),
     ]
     .into_iter()
@@ -217,23 +285,24 @@ fn differing_encodings(a: &ObservationGroups, b: &ObservationGroups) -> Vec<&'st
     .collect()
 }
 
-/// `run`'s encodings are the first run's (remembered in `first`), or an error naming the keys.
+/// `run`'s encodings and task mix are the first run's (remembered in `first`), or an error naming
+/// the keys.
 fn same_encodings(
-    first: &mut Option<(PathBuf, ObservationGroups)>,
+    first: &mut Option<(PathBuf, EnvConfig)>,
     run: &Path,
     env: &EnvConfig,
 ) -> Result<(), EvalError> {
     let Some((first_run, theirs)) = first else {
-        *first = Some((run.to_path_buf(), env.observation));
+        *first = Some((run.to_path_buf(), env.clone()));
         return Ok(());
     };
-    let keys = differing_encodings(&env.observation, theirs);
+    let keys = differing_encodings(env, theirs);
     if keys.is_empty() {
         return Ok(());
     }
     Err(EvalError::Table8(format!(
-        "{} encodes the observation otherwise than {} ({} differ); Table 8 compares runs of one \
-         base",
+        "{} encodes the observation or draws its training tasks otherwise than {} ({} differ); \
+         Table 8 compares runs of one base",
         run.display(),
         first_run.display(),
         keys.join(", ")
@@ -257,7 +326,7 @@ pub fn table8(runs: &[PathBuf], tasks: usize, seed: u64, out: &Path) -> Result<T
         let row = Table8Row::of(&config.env).map_err(|keys| {
             EvalError::Table8(format!(
                 "{}: {} off; a Table 8 run has at most one of J_info, R_lim, θ_tar, quat_rev and \
-                 the constant term off, and every other group on",
+                 the constant term off (or quat_rev and one other), and every other group on",
                 dir.join("config.toml").display(),
                 keys.join(", ")
             ))
