@@ -390,6 +390,8 @@ fn a_share_of_training_rounds_are_the_cells_rounds_and_only_they() {
         scenario: Scenario::CollisionProne,
         ..pick
     };
+    // The shares of this test alone (default.toml's collision-prone share would crowd them out).
+    config.collision_prone_share = 0.0;
     config.pick_place.share = 0.3;
     config.moving_target.share = 0.4;
     config.validate().unwrap();
