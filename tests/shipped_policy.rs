@@ -38,8 +38,8 @@ fn the_shipped_default_policy_loads_and_runs_an_evaluation() {
 
 /// The README's Table 5 and Table 7 rows of `sac` (1 000 tasks, seed 0): success and
 /// self-collision (%).
-const README_TABLE_5: [f64; 2] = [96.1, 3.0];
-const README_TABLE_7: [f64; 2] = [95.7, 9.2];
+const README_TABLE_5: [f64; 2] = [97.6, 3.8];
+const README_TABLE_7: [f64; 2] = [96.1, 6.7];
 
 /// What another CPU's float rounding may move on a list of 1 000 tasks: a few tasks, far inside
 /// what a broken policy gives (random or mis-biased weights of the right shape reach almost no

@@ -62,7 +62,7 @@ def test_onnx_policy_runs_an_exported_bundle_in_the_python_env(tmp_path):
     assert match, out.stdout
     both, right, left = map(float, match.groups())
     # Table 5's tasks (eq. 25 at S = 1, final tolerances, the config's 1 000-cycle timeout): the
-    # README gives 96.1 % success. With p = 0.961, 14 or fewer of 20 has probability 8.5e-5, so the
+    # README gives 97.6 % success. With p = 0.976, 14 or fewer of 20 has probability 5.5e-6, so the
     # floor 0.75 (15 of 20) is stable; weights that do not work reach almost nothing.
     assert both >= 0.75, out.stdout
     assert min(right, left) >= both, out.stdout

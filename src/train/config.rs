@@ -38,7 +38,7 @@ pub struct TrainSection {
     pub hindsight_relabels: usize,
     /// At every checkpoint the run writes `average/`, the deployable policy: the mean weights of
     /// its policy snapshots of the last this share of the steps done, the checkpoint's included
-    /// (0.3 at `default.toml`'s 400 000 steps: the 7 snapshots from 280 000 on; at 104 000 the 3
+    /// (0.3 at `default.toml`'s 600 000 steps: the 10 snapshots from 420 000 on; at 104 000 the 3
     /// from 80 000 on). `evaluate` and `export` take it for the run; 0: none (default: 0.3).
     pub average_window_share: f64,
     /// Tasks per scenario of the evaluation at every checkpoint (`evaluations.csv`, TensorBoard
