@@ -249,3 +249,24 @@ fn the_shipped_table_8_runs_are_one_row_each_and_re_evaluate_on_a_fresh_clone() 
     let check = fresh_dir("shipped-check");
     assert_eq!(table.lines[4].mean, evaluated(&runs[3], &check));
 }
+
+#[test]
+fn the_shipped_ablations_of_default_toml_are_its_rows_and_re_evaluate_on_a_fresh_clone() {
+    // The README's Table 8 on default.toml's base: the default's three seeds and its trained
+    // ablations, as shipped in checkpoints/.
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("checkpoints");
+    let runs = [
+        root.join("default-cpu"),
+        root.join("default-cpu-seed1"),
+        root.join("default-cpu-seed2"),
+        root.join("ablation-no-rlim"),
+    ];
+    let table = table8(&runs, TASKS, 0, &fresh_dir("shipped-default")).unwrap();
+    let rows: Vec<(Table8Row, usize)> = table.lines.iter().map(|l| (l.row, l.runs)).collect();
+    assert_eq!(
+        rows,
+        [(Table8Row::NoRlimNoQuatrev, 1), (Table8Row::NoQuatrev, 3)]
+    );
+    let check = fresh_dir("shipped-default-check");
+    assert_eq!(table.lines[0].mean, evaluated(&runs[3], &check));
+}
