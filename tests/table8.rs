@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use dual_arm_env::config::{CIndxScale, Scenario};
 use dual_arm_env::observation::ObservationSpec;
-use dual_arm_sac::evaluate::{EvalOptions, PlannerKind, Table8Row, evaluate, table8};
+use dual_arm_sac::evaluate::{EvalOptions, PlannerKind, Table8, Table8Row, evaluate, table8};
 use dual_arm_sac::train::{TrainConfig, TrainOptions, train};
 
 const TASKS: usize = 6;
@@ -217,25 +217,25 @@ fn on_default_tomls_base_an_ablation_is_the_papers_row_without_its_group() {
 #[test]
 fn the_shipped_table_8_runs_are_one_row_each_and_re_evaluate_on_a_fresh_clone() {
     // The trained runs the README's Table 8 comes from, as shipped in checkpoints/.
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("checkpoints");
-    let runs = [
-        root.join("all-inputs"),
-        root.join("all-inputs-seed1"),
-        root.join("all-inputs-seed2"),
-        root.join("all-inputs-no-constant"),
-        root.join("all-inputs-no-rlim"),
-        root.join("all-inputs-no-jinfo"),
-        root.join("all-inputs-no-jinfo-seed1"),
-        root.join("all-inputs-no-thetatar"),
-        root.join("all-inputs-no-thetatar-seed1"),
-        root.join("all-inputs-no-quatrev"),
-        root.join("all-inputs-no-quatrev-seed1"),
-        root.join("all-inputs-no-quatrev-seed2"),
-    ];
-    let table = table8(&runs, TASKS, 0, &fresh_dir("shipped")).unwrap();
-    let rows: Vec<(Table8Row, usize)> = table.lines.iter().map(|l| (l.row, l.runs)).collect();
+    let (runs, table) = shipped_table(
+        &[
+            "all-inputs",
+            "all-inputs-seed1",
+            "all-inputs-seed2",
+            "all-inputs-no-constant",
+            "all-inputs-no-rlim",
+            "all-inputs-no-jinfo",
+            "all-inputs-no-jinfo-seed1",
+            "all-inputs-no-thetatar",
+            "all-inputs-no-thetatar-seed1",
+            "all-inputs-no-quatrev",
+            "all-inputs-no-quatrev-seed1",
+            "all-inputs-no-quatrev-seed2",
+        ],
+        "shipped",
+    );
     assert_eq!(
-        rows,
+        rows_of(&table),
         [
             (Table8Row::NoJinfo, 2),
             (Table8Row::NoRlim, 1),
@@ -254,19 +254,32 @@ fn the_shipped_table_8_runs_are_one_row_each_and_re_evaluate_on_a_fresh_clone() 
 fn the_shipped_ablations_of_default_toml_are_its_rows_and_re_evaluate_on_a_fresh_clone() {
     // The README's Table 8 on default.toml's base: the default's three seeds and its trained
     // ablations, as shipped in checkpoints/.
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("checkpoints");
-    let runs = [
-        root.join("default-cpu"),
-        root.join("default-cpu-seed1"),
-        root.join("default-cpu-seed2"),
-        root.join("ablation-no-rlim"),
-    ];
-    let table = table8(&runs, TASKS, 0, &fresh_dir("shipped-default")).unwrap();
-    let rows: Vec<(Table8Row, usize)> = table.lines.iter().map(|l| (l.row, l.runs)).collect();
+    let (runs, table) = shipped_table(
+        &[
+            "default-cpu",
+            "default-cpu-seed1",
+            "default-cpu-seed2",
+            "ablation-no-rlim",
+        ],
+        "shipped-default",
+    );
     assert_eq!(
-        rows,
+        rows_of(&table),
         [(Table8Row::NoRlimNoQuatrev, 1), (Table8Row::NoQuatrev, 3)]
     );
     let check = fresh_dir("shipped-default-check");
     assert_eq!(table.lines[0].mean, evaluated(&runs[3], &check));
+}
+
+/// Table 8 of the runs shipped in `checkpoints/` under `names`, on `TASKS` tasks.
+fn shipped_table(names: &[&str], out: &str) -> (Vec<PathBuf>, Table8) {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("checkpoints");
+    let runs: Vec<PathBuf> = names.iter().map(|n| root.join(n)).collect();
+    let table = table8(&runs, TASKS, 0, &fresh_dir(out)).unwrap();
+    (runs, table)
+}
+
+/// Each line's row and run count.
+fn rows_of(table: &Table8) -> Vec<(Table8Row, usize)> {
+    table.lines.iter().map(|l| (l.row, l.runs)).collect()
 }
