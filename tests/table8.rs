@@ -260,15 +260,21 @@ fn the_shipped_ablations_of_default_toml_are_its_rows_and_re_evaluate_on_a_fresh
             "default-cpu-seed1",
             "default-cpu-seed2",
             "ablation-no-rlim",
+            "ablation-no-jinfo",
         ],
         "shipped-default",
     );
     assert_eq!(
         rows_of(&table),
-        [(Table8Row::NoRlimNoQuatrev, 1), (Table8Row::NoQuatrev, 3)]
+        [
+            (Table8Row::NoJinfoNoQuatrev, 1),
+            (Table8Row::NoRlimNoQuatrev, 1),
+            (Table8Row::NoQuatrev, 3)
+        ]
     );
     let check = fresh_dir("shipped-default-check");
-    assert_eq!(table.lines[0].mean, evaluated(&runs[3], &check));
+    assert_eq!(table.lines[0].mean, evaluated(&runs[4], &check));
+    assert_eq!(table.lines[1].mean, evaluated(&runs[3], &check));
 }
 
 /// Table 8 of the runs shipped in `checkpoints/` under `names`, on `TASKS` tasks.
