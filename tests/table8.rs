@@ -261,6 +261,7 @@ fn the_shipped_ablations_of_default_toml_are_its_rows_and_re_evaluate_on_a_fresh
             "default-cpu-seed2",
             "ablation-no-rlim",
             "ablation-no-jinfo",
+            "ablation-no-thetatar",
         ],
         "shipped-default",
     );
@@ -269,12 +270,14 @@ fn the_shipped_ablations_of_default_toml_are_its_rows_and_re_evaluate_on_a_fresh
         [
             (Table8Row::NoJinfoNoQuatrev, 1),
             (Table8Row::NoRlimNoQuatrev, 1),
+            (Table8Row::NoThetatarNoQuatrev, 1),
             (Table8Row::NoQuatrev, 3)
         ]
     );
     let check = fresh_dir("shipped-default-check");
     assert_eq!(table.lines[0].mean, evaluated(&runs[4], &check));
     assert_eq!(table.lines[1].mean, evaluated(&runs[3], &check));
+    assert_eq!(table.lines[2].mean, evaluated(&runs[5], &check));
 }
 
 /// Table 8 of the runs shipped in `checkpoints/` under `names`, on `TASKS` tasks.
