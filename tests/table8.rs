@@ -262,6 +262,7 @@ fn the_shipped_ablations_of_default_toml_are_its_rows_and_re_evaluate_on_a_fresh
             "ablation-no-rlim",
             "ablation-no-jinfo",
             "ablation-no-thetatar",
+            "ablation-no-constant",
         ],
         "shipped-default",
     );
@@ -271,13 +272,15 @@ fn the_shipped_ablations_of_default_toml_are_its_rows_and_re_evaluate_on_a_fresh
             (Table8Row::NoJinfoNoQuatrev, 1),
             (Table8Row::NoRlimNoQuatrev, 1),
             (Table8Row::NoThetatarNoQuatrev, 1),
-            (Table8Row::NoQuatrev, 3)
+            (Table8Row::NoQuatrev, 3),
+            (Table8Row::NoConstantNoQuatrev, 1)
         ]
     );
     let check = fresh_dir("shipped-default-check");
     assert_eq!(table.lines[0].mean, evaluated(&runs[4], &check));
     assert_eq!(table.lines[1].mean, evaluated(&runs[3], &check));
     assert_eq!(table.lines[2].mean, evaluated(&runs[5], &check));
+    assert_eq!(table.lines[4].mean, evaluated(&runs[6], &check));
 }
 
 /// Table 8 of the runs shipped in `checkpoints/` under `names`, on `TASKS` tasks.
