@@ -276,11 +276,11 @@ fn the_shipped_ablations_of_default_toml_are_its_rows_and_re_evaluate_on_a_fresh
             (Table8Row::NoConstantNoQuatrev, 1)
         ]
     );
+    // Each single-run row's columns are those of a plain evaluation of its run (line, run).
     let check = fresh_dir("shipped-default-check");
-    assert_eq!(table.lines[0].mean, evaluated(&runs[4], &check));
-    assert_eq!(table.lines[1].mean, evaluated(&runs[3], &check));
-    assert_eq!(table.lines[2].mean, evaluated(&runs[5], &check));
-    assert_eq!(table.lines[4].mean, evaluated(&runs[6], &check));
+    for (line, run) in [(0, 4), (1, 3), (2, 5), (4, 6)] {
+        assert_eq!(table.lines[line].mean, evaluated(&runs[run], &check));
+    }
 }
 
 /// Table 8 of the runs shipped in `checkpoints/` under `names`, on `TASKS` tasks.
