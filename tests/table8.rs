@@ -260,9 +260,11 @@ fn the_shipped_ablations_of_default_toml_are_its_rows_and_re_evaluate_on_a_fresh
             "default-cpu-seed1",
             "default-cpu-seed2",
             "ablation-no-rlim",
+            "ablation-no-rlim-seed1",
             "ablation-no-jinfo",
             "ablation-no-thetatar",
             "ablation-no-constant",
+            "ablation-with-quatrev",
         ],
         "shipped-default",
     );
@@ -270,17 +272,23 @@ fn the_shipped_ablations_of_default_toml_are_its_rows_and_re_evaluate_on_a_fresh
         rows_of(&table),
         [
             (Table8Row::NoJinfoNoQuatrev, 1),
-            (Table8Row::NoRlimNoQuatrev, 1),
+            (Table8Row::NoRlimNoQuatrev, 2),
             (Table8Row::NoThetatarNoQuatrev, 1),
             (Table8Row::NoQuatrev, 3),
-            (Table8Row::NoConstantNoQuatrev, 1)
+            (Table8Row::NoConstantNoQuatrev, 1),
+            (Table8Row::All, 1)
         ]
     );
     // Each single-run row's columns are those of a plain evaluation of its run (line, run).
     let check = fresh_dir("shipped-default-check");
-    for (line, run) in [(0, 4), (1, 3), (2, 5), (4, 6)] {
+    for (line, run) in [(0, 5), (2, 6), (4, 7), (5, 8)] {
         assert_eq!(table.lines[line].mean, evaluated(&runs[run], &check));
     }
+    // The two-seed row spans its runs' plain evaluations.
+    let (a, b) = (evaluated(&runs[3], &check), evaluated(&runs[4], &check));
+    let no_rlim = &table.lines[1];
+    assert_eq!(no_rlim.min, std::array::from_fn(|k| a[k].min(b[k])));
+    assert_eq!(no_rlim.max, std::array::from_fn(|k| a[k].max(b[k])));
 }
 
 /// Table 8 of the runs shipped in `checkpoints/` under `names`, on `TASKS` tasks.
