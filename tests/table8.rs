@@ -262,7 +262,9 @@ fn the_shipped_ablations_of_default_toml_are_its_rows_and_re_evaluate_on_a_fresh
             "ablation-no-rlim",
             "ablation-no-rlim-seed1",
             "ablation-no-jinfo",
+            "ablation-no-jinfo-seed1",
             "ablation-no-thetatar",
+            "ablation-no-thetatar-seed1",
             "ablation-no-constant",
             "ablation-with-quatrev",
         ],
@@ -271,9 +273,9 @@ fn the_shipped_ablations_of_default_toml_are_its_rows_and_re_evaluate_on_a_fresh
     assert_eq!(
         rows_of(&table),
         [
-            (Table8Row::NoJinfoNoQuatrev, 1),
+            (Table8Row::NoJinfoNoQuatrev, 2),
             (Table8Row::NoRlimNoQuatrev, 2),
-            (Table8Row::NoThetatarNoQuatrev, 1),
+            (Table8Row::NoThetatarNoQuatrev, 2),
             (Table8Row::NoQuatrev, 3),
             (Table8Row::NoConstantNoQuatrev, 1),
             (Table8Row::All, 1)
@@ -281,14 +283,24 @@ fn the_shipped_ablations_of_default_toml_are_its_rows_and_re_evaluate_on_a_fresh
     );
     // Each single-run row's columns are those of a plain evaluation of its run (line, run).
     let check = fresh_dir("shipped-default-check");
-    for (line, run) in [(0, 5), (2, 6), (4, 7), (5, 8)] {
+    for (line, run) in [(4, 9), (5, 10)] {
         assert_eq!(table.lines[line].mean, evaluated(&runs[run], &check));
     }
-    // The two-seed row spans its runs' plain evaluations.
-    let (a, b) = (evaluated(&runs[3], &check), evaluated(&runs[4], &check));
-    let no_rlim = &table.lines[1];
-    assert_eq!(no_rlim.min, std::array::from_fn(|k| a[k].min(b[k])));
-    assert_eq!(no_rlim.max, std::array::from_fn(|k| a[k].max(b[k])));
+    // Each two-seed row spans its runs' plain evaluations (line, runs).
+    for (line, [a, b]) in [(0, [5, 6]), (1, [3, 4]), (2, [7, 8])] {
+        let (a, b) = (evaluated(&runs[a], &check), evaluated(&runs[b], &check));
+        let row = &table.lines[line];
+        assert_eq!(
+            row.min,
+            std::array::from_fn(|k| a[k].min(b[k])),
+            "line {line}"
+        );
+        assert_eq!(
+            row.max,
+            std::array::from_fn(|k| a[k].max(b[k])),
+            "line {line}"
+        );
+    }
 }
 
 /// Table 8 of the runs shipped in `checkpoints/` under `names`, on `TASKS` tasks.
