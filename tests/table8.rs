@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 
 use dual_arm_env::config::{CIndxScale, Scenario};
 use dual_arm_env::observation::ObservationSpec;
-use dual_arm_sac::evaluate::{EvalOptions, PlannerKind, Table8, Table8Row, evaluate, table8};
+use dual_arm_sac::evaluate::{
+    EvalOptions, PlannerKind, Table8, Table8Line, Table8Row, evaluate, table8,
+};
 use dual_arm_sac::train::{TrainConfig, TrainOptions, train};
 
 const TASKS: usize = 6;
@@ -106,9 +108,8 @@ fn rows_come_from_the_configs_and_a_rows_runs_are_summarised() {
             (all.mean[i] - (a[i] + b[i]) / 2.0).abs() < 1e-9,
             "column {i}"
         );
-        assert_eq!(all.min[i], a[i].min(b[i]));
-        assert_eq!(all.max[i], a[i].max(b[i]));
     }
+    assert_spans(all, &a, &b);
     assert_eq!(table.lines[0].mean, evaluated(&no_jinfo, &check));
     assert_eq!(table.lines[1].mean, evaluated(&no_constant, &check));
     // The paper's Table 8 (self-collision, joint limit, singularity %), from its text.
@@ -289,18 +290,15 @@ fn the_shipped_ablations_of_default_toml_are_its_rows_and_re_evaluate_on_a_fresh
     // Each two-seed row spans its runs' plain evaluations (line, runs).
     for (line, [a, b]) in [(0, [5, 6]), (1, [3, 4]), (2, [7, 8])] {
         let (a, b) = (evaluated(&runs[a], &check), evaluated(&runs[b], &check));
-        let row = &table.lines[line];
-        assert_eq!(
-            row.min,
-            std::array::from_fn(|k| a[k].min(b[k])),
-            "line {line}"
-        );
-        assert_eq!(
-            row.max,
-            std::array::from_fn(|k| a[k].max(b[k])),
-            "line {line}"
-        );
+        assert_spans(&table.lines[line], &a, &b);
     }
+}
+
+/// A two-run line's min and max are its runs' columns, column by column.
+fn assert_spans(line: &Table8Line, a: &[f64; 7], b: &[f64; 7]) {
+    let (min, max): (Vec<f64>, Vec<f64>) = (0..7).map(|k| (a[k].min(b[k]), a[k].max(b[k]))).unzip();
+    assert_eq!(line.min.to_vec(), min, "min of {:?}", line.row);
+    assert_eq!(line.max.to_vec(), max, "max of {:?}", line.row);
 }
 
 /// Table 8 of the runs shipped in `checkpoints/` under `names`, on `TASKS` tasks.
